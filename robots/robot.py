@@ -45,6 +45,10 @@ class JointLimits:
     tau_max: np.ndarray
 
 
+QUATERNION_TOLERANCE = 1e-6
+"""How far from 1 the norm of a floating base's quaternion may be."""
+
+
 def checked_vector(name: str, x: np.ndarray, size: int) -> np.ndarray:
     """``x`` as a float vector of length ``size``; a wrong shape or a non-finite entry raises
     ``ValueError`` naming ``name`` (and the offending indices)."""
@@ -173,6 +177,13 @@ class Robot:
         """
         q = checked_vector("q", q, self.nq)
         v = checked_vector("v", v, self.nv)
+        if self.floating:
+            norm = float(np.linalg.norm(q[3:7]))
+            if abs(norm - 1.0) > QUATERNION_TOLERANCE:
+                raise ValueError(
+                    f"q[3:7], the base orientation quaternion (x, y, z, w), must have unit norm "
+                    f"(to {QUATERNION_TOLERANCE:g}); got norm {norm:.9g}"
+                )
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, q, v, self._a0)
         pin.computeJointJacobians(model, data)
@@ -183,6 +194,12 @@ class Robot:
         pin.computeGeneralizedGravity(model, data, q)
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, True)
         pin.jacobianCenterOfMass(model, data, False)
+        if not (np.all(np.isfinite(data.nle)) and np.all(np.isfinite(data.acom[0]))):
+            self._updated = False
+            raise ValueError(
+                f"v gives non-finite Coriolis/centrifugal terms (largest |v| {np.abs(v).max():.3g}); "
+                "velocities must be small enough that v² stays finite"
+            )
         self.q, self.v = q, v
         self._jacobians.clear()
         self._drifts.clear()

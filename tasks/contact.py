@@ -63,13 +63,27 @@ class Contact:
 
     def __post_init__(self) -> None:
         self.name = self.name or f"contact:{self.frame}"
+        self.check()
+        if self.rotation is not None:
+            self.rotation = np.asarray(self.rotation, dtype=float)
+            R = self.rotation
+            if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
+                raise ValueError(f"contact {self.name!r}: rotation must be a 3×3 rotation matrix")
+
+    def check(self) -> None:
+        """Check the contact's parameters (run at construction and whenever one has changed,
+        however it was set); a bad one raises ``ValueError`` naming it and what is allowed."""
         if self.kind not in ROWS:
             raise ValueError(f"contact {self.name!r}: kind must be one of {sorted(ROWS)}, got {self.kind!r}")
-        if not (np.isfinite(self.mu) and self.mu > 0 and np.isfinite(self.mu_moment) and self.mu_moment >= 0):
-            raise ValueError(f"contact {self.name!r}: friction mu must be > 0 and mu_moment ≥ 0")
-        if self.facets < 3:
+        if not (np.isfinite(self.mu) and self.mu >= 0):
+            raise ValueError(f"contact {self.name!r}: friction mu must be finite and ≥ 0, got {self.mu}")
+        if not (np.isfinite(self.mu_moment) and self.mu_moment >= 0):
+            raise ValueError(f"contact {self.name!r}: mu_moment must be finite and ≥ 0 m, got {self.mu_moment}")
+        if not (isinstance(self.facets, (int, np.integer)) and self.facets >= 3):
             raise ValueError(f"contact {self.name!r}: the friction pyramid needs ≥ 3 facets, got {self.facets}")
         lx, ly = self.size
+        if not (np.isfinite(lx) and np.isfinite(ly)):
+            raise ValueError(f"contact {self.name!r}: size must be finite (m), got {self.size}")
         if self.kind == "plane" and not (lx > 0 and ly > 0):
             raise ValueError(f"contact {self.name!r}: a plane contact needs size (l_x, l_y) > 0 m, got {self.size}")
         if self.kind == "line" and not ly > 0:
@@ -77,11 +91,6 @@ class Contact:
         self.set_force_bounds(self.f_min, self.f_max)
         if self.stiffness is not None and not (np.isfinite(self.stiffness) and self.stiffness > 0):
             raise ValueError(f"contact {self.name!r}: stiffness must be > 0 N/m or None (rigid)")
-        if self.rotation is not None:
-            self.rotation = np.asarray(self.rotation, dtype=float)
-            R = self.rotation
-            if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
-                raise ValueError(f"contact {self.name!r}: rotation must be a 3×3 rotation matrix")
 
     def set_force_bounds(self, f_min: float, f_max: float) -> None:
         """Bound the normal force magnitude, N (e.g. ramp ``f_max`` to zero to break contact)."""
@@ -129,6 +138,7 @@ class Contact:
         """
         key = (self.kind, self.mu, self.mu_moment, self.size, self.f_min, self.f_max, self.facets, self.grasp)
         if getattr(self, "_cache_key", None) != key:
+            self.check()
             self._cache = self._inequalities()
             self._cache_key = key
         return self._cache

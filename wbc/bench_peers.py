@@ -25,6 +25,7 @@ import os
 import platform
 import subprocess
 import sys
+from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -127,10 +128,16 @@ def make_job(problem: dict, states: Sequence[tuple[np.ndarray, np.ndarray]], pee
     }
 
 
-def our_ticks(robot: Robot, q0: np.ndarray, states: Sequence[tuple[np.ndarray, np.ndarray]]) -> list[Command]:
-    """Our HQP controller, freshly built on :func:`make_stack`, ticked through ``states`` in order."""
+def our_ticks(
+    robot: Robot, q0: np.ndarray, states: Sequence[tuple[np.ndarray, np.ndarray]], counts: Counter | None = None
+) -> list[Command]:
+    """Our HQP controller, freshly built on :func:`make_stack`, ticked through ``states`` in order;
+    its stage tallies (QPs, certified, DAQP fallbacks, uncertified) are added to ``counts``."""
     controller = Controller(robot, make_stack(robot, q0), backend="hqp")
-    return [controller.tick(q, v, t=i * 1e-3) for i, (q, v) in enumerate(states)]
+    commands = [controller.tick(q, v, t=i * 1e-3) for i, (q, v) in enumerate(states)]
+    if counts is not None:
+        counts.update(controller.hqp.counts)
+    return commands
 
 
 def swaying_states(
@@ -361,8 +368,9 @@ def peer_report(rounds: int = 5, python: Path | str | None = None) -> dict:
     q0 = robot.configuration("stand")
     states = swaying_states(robot, q0)
     problem = peer_problem(robot, make_stack(robot, q0))
+    counts: Counter = Counter()
     result = run_peers(
-        states, lambda s: [c.timings["total"] for c in our_ticks(robot, q0, s)], rounds=rounds, problem=problem, python=python
+        states, lambda s: [c.timings["total"] for c in our_ticks(robot, q0, s, counts)], rounds=rounds, problem=problem, python=python
     )
     first = {"ours": our_ticks(robot, q0, states[:1])[0].qdd}
     first.update({peer: facts["first_tick_qdd"] for peer, facts in result["peers"].items()})
@@ -378,6 +386,7 @@ def peer_report(rounds: int = 5, python: Path | str | None = None) -> dict:
             "(MuJoCo, ground); every controller's targets stay at the standing pose",
         },
         **result,
+        "our_qp_stages": {key: counts[key] for key in ("qp", "certified", "fallback", "uncertified")},
         "first_tick": first_tick_agreement(robot, make_stack(robot, q0), states[0], first),
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
     }

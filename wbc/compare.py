@@ -30,7 +30,7 @@ from wbc.controller import Command, Controller
 from wbc.stacks import feet
 
 LEVEL_MET = 1e-6
-"""A level whose closed-form residual is below this counts as met."""
+"""A level whose residual is below this counts as met (``all_levels_met``: by both back-ends)."""
 PALM_TO_RUNG = np.diag([1.0, -1.0, -1.0])
 """Contact frame of a palm on a rung: the palm frame turned so that z points out of the rung."""
 
@@ -179,7 +179,7 @@ def compare_case(case: Case) -> dict:
         scale = max(np.abs(a.tau).max(), 1e-9)
         report["states"].append(
             {
-                "all_levels_met": all(lv.residual < LEVEL_MET for lv in a.levels),
+                "all_levels_met": all(lv.residual < LEVEL_MET for c in (a, h) for lv in c.levels[: len(case.stack.levels)]),
                 "max_dtau_rel": float(np.abs(a.tau - h.tau).max() / scale),
                 "max_dtau": float(np.abs(a.tau - h.tau).max()),
                 "max_dqdd": float(np.abs(a.qdd - h.qdd).max()),

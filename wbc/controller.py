@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+import threadpoolctl
 
 from robots import Robot
 from tasks.stack import Stack
@@ -22,6 +23,7 @@ from wbc.analytic.pipeline import whole_body_control
 from wbc.hqp import HierarchicalQP, LevelReport, stack_level_name
 
 BACKENDS = ("hqp", "analytic")
+_BLAS = threadpoolctl.ThreadpoolController()
 
 
 @dataclass
@@ -60,6 +62,12 @@ class Controller:
 
     def tick(self, q: np.ndarray, v: np.ndarray, t: float = 0.0, sensed: Mapping[str, np.ndarray] | None = None) -> Command:
         """The command at state (q, v) and time t (s); ``sensed`` maps compliant contacts to forces."""
+        # Small dense algebra is fastest on one thread; BLAS's default threading made a 0.9 ms
+        # tick 15 ms on a loaded 2-core machine and runs non-repeatable.
+        with _BLAS.limit(limits=1, user_api="blas"):
+            return self._tick(q, v, sensed)
+
+    def _tick(self, q: np.ndarray, v: np.ndarray, sensed: Mapping[str, np.ndarray] | None) -> Command:
         start = time.perf_counter()
         self.robot.update(q, v)
         updated = time.perf_counter()
@@ -79,7 +87,7 @@ class Controller:
             solution = self.hqp.solve(p, self.stack)
             tau = p.torque(solution.qdd, solution.f_c)
             forces = {c.name: solution.f_c[s] for c, s in zip(p.contacts, p.contact_slices.values())}
-            return Command(tau, solution.qdd, forces, solution.levels, solution.active, warning=solution.relaxed)
+            return Command(tau, solution.qdd, forces, solution.levels, solution.active, warning="; ".join(solution.warnings))
         return self._analytic(p)
 
     def _analytic(self, p: formulation.TickProblem) -> Command:

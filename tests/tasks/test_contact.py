@@ -84,7 +84,8 @@ def test_jacobian_rows_are_the_contact_axes(load_robot, random_state):
     [
         ({"kind": "edge"}, "kind must be one of"),
         ({"kind": "plane"}, r"plane contact needs size \(l_x, l_y\) > 0"),
-        ({"mu": 0.0}, "friction mu must be > 0"),
+        ({"mu": -0.1}, "friction mu must be finite and ≥ 0"),
+        ({"mu": float("nan")}, "friction mu must be finite and ≥ 0"),
         ({"facets": 2}, "needs ≥ 3 facets"),
         ({"f_min": 10.0, "f_max": 5.0}, "need 0 ≤ f_min ≤ f_max"),
         ({"stiffness": -3.0}, "stiffness must be > 0"),

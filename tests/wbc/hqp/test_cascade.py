@@ -1,0 +1,105 @@
+"""wbc.hqp.cascade: every failure path forced, and what the command then says."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from tasks.contact import Contact
+from tasks.limits import TorqueLimits
+from tasks.motion import CoMTask, FrameTask, PostureTask
+from tasks.stack import Stack
+from wbc import bench_peers
+from wbc.compare import CASES
+from wbc.controller import Controller
+from wbc.hqp import qp as qp_module
+from wbc.hqp.qp import QPResult
+
+
+@pytest.fixture(scope="module")
+def binding():
+    """A double-support state whose CoP limits bind (QPs are needed on its levels)."""
+    case = CASES["humanoid-cop-limit"](np.random.default_rng(1))
+    return case, case.states[1]
+
+
+def _failing(self, stage, H, g, C, l, u):
+    return QPResult(np.zeros(H.shape[0]), None, False, "forced failure")
+
+
+def test_binding_task_levels_are_certified(binding):
+    case, (q, v) = binding
+    controller = Controller(case.robot, copy.deepcopy(case.stack))
+    command = controller.tick(q, v)
+    assert command.active and controller.hqp.counts["qp"] > 0
+    tasks = command.levels[: len(case.stack.levels)]
+    assert all(level.optimal for level in tasks)
+    for level in command.levels:
+        assert level.optimal or level.name in command.warning
+
+
+def test_proxqp_alone_certifies_every_stage_of_the_swaying_trajectory(load_robot):
+    """The trajectory of ``wbc bench --peers`` (CoP and yaw limits bind): no fallback, no failure."""
+    robot = load_robot("humanoid")
+    q0 = robot.configuration("stand")
+    states = bench_peers.swaying_states(robot, q0, duration=0.15)
+    controller = Controller(robot, bench_peers.make_stack(robot, q0))
+    for i, (q, v) in enumerate(states):
+        command = controller.tick(q, v, t=i * 1e-3)
+        assert all(level.optimal for level in command.levels) and command.warning == "", i
+    counts = controller.hqp.counts
+    assert counts["qp"] > 100 and counts["certified"] == counts["qp"] and counts["fallback"] == 0
+
+
+def test_a_level_proxqp_fails_is_solved_by_daqp_and_says_so(binding, monkeypatch):
+    case, (q, v) = binding
+    reference = Controller(case.robot, copy.deepcopy(case.stack), solver="daqp").tick(q, v)
+    monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
+    controller = Controller(case.robot, copy.deepcopy(case.stack))
+    command = controller.tick(q, v)
+    assert "solved:daqp" in [level.status for level in command.levels]
+    assert "proxqp did not solve it" in command.warning and "forced failure" in command.warning
+    assert controller.hqp.counts["fallback"] >= 1
+    np.testing.assert_allclose(command.qdd, reference.qdd, atol=1e-6 * np.abs(reference.qdd).max())
+
+
+def test_a_level_no_solver_solves_is_named_with_what_was_done(binding, monkeypatch):
+    case, (q, v) = binding
+    monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
+    monkeypatch.setattr("wbc.hqp.cascade.solve_daqp", lambda H, g, C, l, u: _failing(None, 0, H, g, C, l, u))
+    command = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
+    statuses = [level.status for level in command.levels]
+    assert not all(level.optimal for level in command.levels)
+    assert set(statuses) <= {"solved", "no freedom left", "suboptimal", "failed", "relaxed"}
+    for level in command.levels:
+        if not level.optimal:
+            assert level.name in command.warning or "level 0 is infeasible" in command.warning
+    assert np.all(np.isfinite(command.tau))
+
+
+def test_a_level_with_no_freedom_still_meets_level_0(load_robot):
+    """A task on a contact frame leaves the first level nothing to choose; level 0's contact
+    conditions and torque limits must still hold (or be reported broken)."""
+    robot = load_robot("humanoid")
+    q = robot.configuration("stand")
+    feet = [Contact(f, "plane", size=(0.25, 0.11), mu=0.8) for f in ("l_sole", "r_sole")]
+    stack = Stack(FrameTask("l_sole") / CoMTask() / PostureTask(), contacts=feet, limits=[TorqueLimits()])
+    command = Controller(robot, stack).tick(q, np.zeros(robot.nv))
+    assert command.levels[0].status == "no freedom left"
+    assert command.warning == ""
+    for contact in feet:
+        C, d, _ = contact.inequalities()
+        assert np.all(C @ command.contact_forces[contact.name] <= d + 1e-7)
+    assert np.all(np.abs(command.tau) <= robot.limits.tau_max + 1e-6)
+
+
+def test_a_com_task_with_no_contact_reports_its_broken_torque_limits(load_robot):
+    """Falling with a tight torque limit: the first level has no freedom to lift the CoM; any
+    broken limit is named in the warning."""
+    robot = load_robot("humanoid")
+    q = robot.configuration("stand")
+    command = Controller(robot, Stack(CoMTask() / PostureTask(), limits=[TorqueLimits(scale=1e-3)])).tick(q, np.ones(robot.nv))
+    assert np.all(np.abs(command.tau) <= 1e-3 * robot.limits.tau_max + 1e-6) or "torque:" in command.warning
+    assert np.all(np.isfinite(command.tau))

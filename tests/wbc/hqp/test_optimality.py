@@ -1,0 +1,251 @@
+"""Lexicographic optimality of the HQP back-end against a reference cascade written here.
+
+The reference shares no code with ``wbc.hqp``: level 0's rows are built again from the tick's
+problem, each level is solved by quadprog (an active-set solver; Goldfarb–Idnani) in the null
+space of the equalities above (level 0's, and each solved level's J_j q̈ held at its optimum),
+and the stage's semidefinite Hessian is handled by proximal-point iterations
+min f(z) + ε/2 ‖z − z_k‖², which converge to an exact minimiser of f (no bias from ε).
+
+States: ≥ 200 random states where inequalities bind — double support on the real soles (μ 0.8,
+yaw, CoP) with torque limits, single support with a swing foot, the ladder with four contacts;
+full and upper-body postures; CoM targets far enough to push the CoP to the sole's edge.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import quadprog
+
+import robots
+
+from tasks.contact import Contact
+from tasks.limits import TorqueLimits
+from tasks.motion import CoMTask, FrameTask, PostureTask
+from tasks.stack import Stack
+from wbc import formulation
+from wbc.controller import Controller
+
+SOLE = (0.25, 0.11)
+UPPER_BODY = ("neck_yaw", "neck_pitch") + tuple(
+    f"{s}_{j}" for s in "lr" for j in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_yaw", "wrist_pitch", "wrist_roll")
+)
+RELATIVE, ABSOLUTE = 1e-6, 1e-9
+"""A level's residual may exceed the reference's by RELATIVE of it plus ABSOLUTE."""
+HARD = 1e-7
+"""Largest violation of a hard row (normalised) by our command."""
+
+
+# ---- the reference cascade ---------------------------------------------------------------------
+
+
+def _unit(M, *v):
+    n = np.linalg.norm(M, axis=1)
+    n = np.where(n > 1e-12, n, 1.0)
+    return (M / n[:, None], *(x / n for x in v))
+
+
+def reference_rows(p, stack):
+    """Level 0 in x = (q̈, f_c): equalities (E, e) and inequalities l ≤ C x ≤ u, unit rows."""
+    nv, nf = p.nv, p.nf
+    E = [np.hstack([p.A[:6], p.Jc.T[:6]]), np.hstack([p.Jc, np.zeros((nf, nf))])]
+    e = [-(p.b + p.g)[:6], -p.Jc_drift]
+    C, lo, hi = [], [], []
+    start = nv
+    for contact in p.contacts:
+        Cc, d, _ = contact.inequalities()
+        block = np.zeros((len(d), nv + nf))
+        block[:, start : start + contact.dim] = Cc
+        start += contact.dim
+        C.append(block), lo.append(np.full(len(d), -np.inf)), hi.append(d)
+    tau = stack.torque_limits.bounds(p.robot)
+    Sdyn = p.S @ np.hstack([p.A, p.Jc.T])
+    offset = p.S @ (p.b + p.g)
+    C.append(Sdyn), lo.append(-tau - offset), hi.append(tau - offset)
+    E, e = _unit(np.vstack(E), np.concatenate(e))
+    C, lo, hi = _unit(np.vstack(C), np.concatenate(lo), np.concatenate(hi))
+    return E, e, C, lo, hi
+
+
+def _null_space_form(E, e):
+    U, s, Vt = np.linalg.svd(E)
+    rank = int(np.sum(s > 1e-9 * max(1.0, s[0])))
+    x0 = Vt[:rank].T @ ((U[:, :rank].T @ e) / s[:rank])
+    return x0, Vt[rank:].T
+
+
+def reference_level(E, e, C, lo, hi, M, r):
+    """argmin ½‖M x + r‖² s.t. E x = e, lo ≤ C x ≤ hi (quadprog, proximal-point iterations)."""
+    x0, Z = _null_space_form(E, e)
+    scale = max(np.abs(M).max(), 1e-12)
+    Mz, rz = M @ Z / scale, (M @ x0 + r) / scale
+    H = Mz.T @ Mz
+    g = Mz.T @ rz
+    Cz, Cx0 = C @ Z, C @ x0
+    keep = np.linalg.norm(Cz, axis=1) > 1e-10
+    up, low = np.isfinite(hi) & keep, np.isfinite(lo) & keep
+    G = np.vstack([-Cz[up], Cz[low]]).T  # quadprog: Gᵀ z ≥ h
+    h = np.concatenate([-(hi[up] - Cx0[up]), lo[low] - Cx0[low]])
+    eps = 1e-8 * max(1.0, np.linalg.norm(H, 2))
+    z = np.zeros(Z.shape[1])
+    for _ in range(300):
+        z_next = quadprog.solve_qp(H + eps * np.eye(len(z)), -(g - eps * z), G, h - 1e-11)[0]
+        done = np.linalg.norm(z_next - z) <= 1e-12 * (1.0 + np.linalg.norm(z))
+        z = z_next
+        if done:
+            break
+    return x0 + Z @ z
+
+
+def reference_cascade(p, stack):
+    """The level residuals of the lexicographic optimum (levels 1…N)."""
+    nv, nf = p.nv, p.nf
+    E, e, C, lo, hi = reference_rows(p, stack)
+    residuals = []
+    for i in range(len(p.levels)):
+        J, drift, desired = p.level_matrix(i)
+        M = np.hstack([J, np.zeros((J.shape[0], nf))])
+        x = reference_level(E, e, C, lo, hi, M, drift - desired)
+        residuals.append(float(np.linalg.norm(J @ x[:nv] + drift - desired)))
+        E, e = np.vstack([E, M]), np.concatenate([e, M @ x])
+    return residuals, (C, lo, hi, x)
+
+
+# ---- random binding states ---------------------------------------------------------------------
+
+
+def _posture(robot, q0, rng):
+    joints = None if rng.random() < 0.5 else UPPER_BODY
+    target = q0[7:] + 0.2 * rng.normal(size=robot.k)
+    if joints is not None:
+        target = target[[robot.actuated_joints.index(j) for j in joints]]
+    return PostureTask(target, joints=joints, kp=float(rng.uniform(10, 60)), kd=10.0)
+
+
+def _orientation(frame, name, rng):
+    return FrameTask(frame, axes=("rx", "ry", "rz"), kp=float(rng.uniform(50, 200)), kd=20.0, name=name)
+
+
+def random_case(robot, rng, kind):
+    """A stack and a state (q, v) of ``kind`` (double, single, ladder), with a far CoM target."""
+    q0 = robot.configuration({"double": "stand", "single": "single_support", "ladder": "ladder"}[kind])
+    q = pin.integrate(robot.model, q0, 0.02 * rng.normal(size=robot.nv))
+    robot.update(q, np.zeros(robot.nv))
+    if kind == "ladder":
+        flip = np.diag([1.0, -1.0, -1.0])
+        contacts = [Contact(f, "plane", mu=0.8, size=SOLE) for f in ("l_sole", "r_sole")]
+        contacts += [Contact(h, "point", rotation=flip, grasp=True, f_max=float(rng.uniform(50, 300))) for h in ("l_hand", "r_hand")]
+    else:
+        feet = ("l_sole", "r_sole") if kind == "double" else ("l_sole",)
+        contacts = [Contact(f, "plane", mu=0.8, mu_moment=0.02, size=SOLE) for f in feet]
+    com = CoMTask(robot.com + rng.uniform([-0.15, -0.15, -0.05], [0.15, 0.15, 0.03]), kp=float(rng.uniform(40, 300)), kd=15.0)
+    chest, hip = _orientation("torso", "chest", rng), _orientation("pelvis", "hip", rng)
+    posture = _posture(robot, q0, rng)
+    if kind == "single":
+        target = robot.frame_placement("r_sole").copy()
+        target.translation += rng.uniform(-0.05, 0.05, 3)
+        swing = FrameTask("r_sole", target, kp=float(rng.uniform(50, 300)), kd=20.0, name="swing")
+        hierarchy = (swing + com) / (chest + hip) / posture
+    else:
+        hierarchy = com / (chest + hip) / posture
+    stack = Stack(hierarchy, contacts=contacts, limits=[TorqueLimits(scale=float(rng.uniform(0.3, 1.0)))])
+    Jc = np.vstack([c.jacobian(robot) for c in contacts])
+    v = 0.3 * rng.normal(size=robot.nv)
+    v -= np.linalg.pinv(Jc) @ (Jc @ v)
+    return stack, q, v
+
+
+def binding_states(robot, n, seed):
+    """n (kind, stack, q, v, reference residuals, reference rows) where inequalities bind."""
+    rng = np.random.default_rng(seed)
+    out = []
+    kinds = ("double", "single", "ladder")
+    while len(out) < n:
+        kind = kinds[len(out) % 3]
+        stack, q, v = random_case(robot, rng, kind)
+        robot.update(q, v)
+        p = formulation.build(robot, copy.deepcopy(stack))
+        try:
+            residuals, (C, lo, hi, x) = reference_cascade(p, stack)
+        except ValueError:  # quadprog: level 0 infeasible (a later level cannot be, it holds x)
+            continue
+        Cx = C @ x
+        if np.max(np.maximum(Cx - hi, lo - Cx)) > 1e-7:
+            continue  # level 0 infeasible: not an optimality case
+        if not np.any((hi - Cx < 1e-7) | (Cx - lo < 1e-7)):
+            continue  # nothing binds
+        out.append((kind, stack, q, v, residuals))
+    return out
+
+
+DEFAULT_STATES, ALL_STATES = 45, 210
+"""States of the default run and of the slow-marked run."""
+
+
+@pytest.fixture(scope="module")
+def humanoid():
+    return robots.load("humanoid")
+
+
+def _check(command, stack, robot, q, v, ref_residuals):
+    """What the command gets wrong: a level reported optimal above the reference's optimum while
+    the levels above it agree with the reference, or a hard row broken without a warning.
+    Returns (failures, number of levels not certified)."""
+    failures, uncertified, agrees_above = [], 0, True
+    for i, (ours, ref) in enumerate(zip(command.levels, ref_residuals)):
+        above = ours.residual > ref * (1 + RELATIVE) + ABSOLUTE
+        if ours.optimal and above and agrees_above:
+            failures.append(f"level {i + 1} says {ours.status} at {ours.residual:.6e}, reference {ref:.6e}")
+        if not ours.optimal:
+            uncertified += 1
+            if ours.name not in command.warning and "level 0 is infeasible" not in command.warning:
+                failures.append(f"level {i + 1} is {ours.status} with no warning")
+        agrees_above = agrees_above and abs(ours.residual - ref) <= RELATIVE * ref + ABSOLUTE
+    robot.update(q, v)
+    p = formulation.build(robot, copy.deepcopy(stack))
+    E, e, C, lo, hi = reference_rows(p, stack)
+    x = np.concatenate([command.qdd, *command.contact_forces.values()])
+    Cx = C @ x
+    broken = max(np.max(np.abs(E @ x - e)), np.max(np.maximum(Cx - hi, lo - Cx)))
+    if broken > HARD and "hard constraints broken" not in command.warning:
+        failures.append(f"hard rows broken by {broken:.2e} with no warning")
+    return failures, uncertified
+
+
+def _run(robot, cases, running):
+    kept: dict[str, Controller] = {}
+    failures, uncertified, levels = [], 0, 0
+    for n, (kind, stack, q, v, ref) in enumerate(cases):
+        if running:
+            controller = kept.setdefault(kind, Controller(robot, copy.deepcopy(stack)))
+            controller.stack = copy.deepcopy(stack)  # its solver workspaces are reused
+        else:
+            controller = Controller(robot, copy.deepcopy(stack))
+        command = controller.tick(q, v)
+        found, missed = _check(command, stack, robot, q, v, ref)
+        failures += [f"state {n} ({kind}): {f}" for f in found]
+        uncertified += missed
+        levels += len(ref)
+    return failures, uncertified / levels
+
+
+@pytest.mark.parametrize("running", [False, True], ids=["fresh", "running"])
+def test_no_level_claims_an_optimum_it_does_not_reach(humanoid, running):
+    """By a fresh controller per state and by one per kind kept running through the states.
+
+    Not yet met: every level certified. On these stress states (CoM targets up to 0.15 m away
+    at stiff gains, where every level conflicts with the contact and torque limits) some levels
+    stay uncertified, and say so; see the README for the measured fraction."""
+    failures, uncertified = _run(humanoid, binding_states(humanoid, DEFAULT_STATES, seed=7), running)
+    assert not failures, "\n".join(failures[:20])
+    assert uncertified < 0.35
+
+
+@pytest.mark.slow
+def test_no_level_claims_an_optimum_it_does_not_reach_on_all_states(humanoid):
+    failures, uncertified = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11), running=False)
+    assert not failures, "\n".join(failures[:20])
+    print(f"uncertified levels: {uncertified:.1%}")

@@ -1,0 +1,346 @@
+"""The stack as a strict hierarchy of QPs (a cascade), solved by ProxQP each tick.
+
+Decision variables x = (q̈, f_c): joint accelerations (nv) and the rigid contacts' forces on the
+environment (m_c). Torques follow from (5.2): Γᵏ = S (A q̈ + b + g + J_cᵀ f_c). Level 0 is hard
+(``wbc.hqp.constraints``); levels 1…N are the user's, level i solving
+
+    min ½‖J_i q̈ + J̇_i q̇ − f_i*‖²   s.t. level 0 and J_j q̈ = J_j q̈_j*  for every j < i,
+
+so each level keeps the task accelerations the levels above reached (their optimal residuals).
+Then two regularisation levels make the solution unique as the analytic back-end does
+(``wbc.analytic.pipeline``): the acceleration energy ½ (q̈ − q̈₀)ᵀ A (q̈ − q̈₀), q̈₀ the
+contact-consistent motion under zero torque (5.34–5.37), then, with q̈ fixed, the torque norm
+½‖Γᵏ‖² (App. A), which removes the internal forces.
+
+Solved by null-space reduction: after each level, x = x̂ + Z z with Z a basis of the null space of
+level 0's equalities and of every level's optimal value (a convex least-squares level's optimal
+set is exactly its feasible points with the optimal J_i q̈, however many inequalities bind), so
+the levels above hold exactly by construction. A level's unconstrained least-squares step is
+tried first; if it breaks an inequality, the QP solver finds the active set, and the stage is
+then solved exactly on that set and certified by its KKT conditions (``wbc.hqp.certificate``).
+A level reports ``solved`` only with such a certificate; otherwise DAQP is tried and, failing
+that, the level says what it is (``suboptimal``, ``failed``) and ``Command.warning`` says which
+level, by how much and what was done. After the last stage every hard row is checked at the
+command, and any row broken by more than ``HARD_TOLERANCE`` is named in the warning.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tasks.stack import Stack
+from wbc.formulation import TickProblem
+from wbc.hqp.certificate import FEASIBILITY, Certificate, polish
+from wbc.hqp.constraints import HardConstraints, hard_constraints
+from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
+from wbc.hqp.qp import QPSolver, solve_daqp
+
+LEVEL_METRICS = ("euclidean", "task-inertia")
+NEGLIGIBLE = 1e-12
+"""A level whose reduced rows are below this fraction of their full size has no freedom left."""
+MET = 1e-9
+"""A level whose residual is below this (relative to 1 + ‖f*‖) counts as met."""
+ACTIVE_TOLERANCE = 1e-7
+"""An inequality whose slack is below this (normalised units) is reported active."""
+TIKHONOV = 1e-6
+"""Regularisation of a stage's unit-scaled Hessian for the QP solver (see ``_regularised_objective``)."""
+PROXIMAL_ITERATIONS = 8
+"""Proximal-point iterations of a stage's QP before it counts as not solved (see ``_proximal``)."""
+FORCE_SCALE = 0.0
+ACCEPTABLE = 1e-8
+"""An uncertified stage's point is still taken (status ``suboptimal``) if it breaks no row by more."""
+HARD_TOLERANCE = 1e-7
+"""A hard row broken by more than this (normalised units) at the command is reported."""
+
+
+@dataclass(frozen=True)
+class LevelReport:
+    """How one level was solved: residual ‖J q̈ + J̇q̇ − f*‖, status, wall time (s), details.
+
+    ``status`` is ``solved`` (certified optimal given the levels above), ``solved:daqp`` (the
+    chosen solver failed, DAQP's solution is certified), ``no freedom left`` (the levels above
+    fix it), ``closed-form`` (analytic back-end), ``relaxed`` (level 0 infeasible, see the
+    command's warning), ``suboptimal`` (feasible, not certified) or ``failed`` (no step taken).
+    """
+
+    name: str
+    residual: float
+    status: str
+    time: float
+    detail: str = ""
+
+    @property
+    def optimal(self) -> bool:
+        """Whether the level is certified at the optimum it can reach."""
+        return self.status in ("solved", "solved:daqp", "no freedom left", "closed-form")
+
+
+@dataclass
+class QPSolution:
+    """x = (q̈, f_c), per-level reports, the active inequalities, and what went wrong if anything."""
+
+    qdd: np.ndarray
+    f_c: np.ndarray
+    levels: list[LevelReport]
+    active: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass
+class _Stage:
+    status: str
+    detail: str = ""
+    warning: str = ""
+
+
+class HierarchicalQP:
+    """A strict cascade of QPs over x = (q̈, f_c); see the module docstring.
+
+    ``counts`` tallies, over the controller's life, the stages that needed a QP (``qp``), those
+    the chosen solver's answer certified (``certified``), those DAQP rescued (``fallback``) and
+    those left uncertified (``uncertified``).
+    """
+
+    def __init__(self, solver: str = "proxqp", level_metric: str = "euclidean"):
+        """``level_metric`` weighs the residual of a level that cannot be met: "task-inertia"
+        minimises ‖Λ_j r_j‖, the least squares in task-force space of App. A (Λ_j of (5.24)),
+        which is what the analytic back-end realises; "euclidean" (the default) minimises ‖r_j‖.
+        A level is always solved first in the Euclidean metric (well conditioned); only if it
+        is not met, and the metric is "task-inertia", is it solved again in that metric."""
+        if level_metric not in LEVEL_METRICS:
+            raise ValueError(f"level_metric must be one of {LEVEL_METRICS}, got {level_metric!r}")
+        self.level_metric = level_metric
+        self.qp = QPSolver(solver)
+        self.solver = solver
+        self.counts: Counter[str] = Counter()
+
+    def solve(self, p: TickProblem, stack: Stack) -> QPSolution:
+        """Solve the cascade at the tick ``p``; every level reported, every failure named."""
+        nv, nf = p.nv, p.nf
+        hard = hard_constraints(p, stack)
+        # Forces as accelerations of the whole mass: the variables x̃ = x / d share one scale.
+        d = np.concatenate([np.ones(nv), np.full(nf, FORCE_SCALE or p.robot.mass)])
+        scaled = hard.scaled(d)
+        self._x, self._Z = least_squares_and_null_space(scaled.A, -scaled.b)
+        self._C, self._l, self._u = scaled.C, scaled.l, scaled.u
+        self._first = True
+        self._warnings: list[str] = []
+        metric = _TaskInertia(p) if self.level_metric == "task-inertia" else None
+        reports: list[LevelReport] = []
+        for i in range(len(p.levels)):
+            start = time.perf_counter()
+            name = stack_level_name(stack, i)
+            J, drift, desired = p.level_matrix(i)
+            Jx = np.hstack([J, np.zeros((J.shape[0], nf))])
+            x, Z = self._x, self._Z  # task rows have no force columns: unchanged by the scaling
+            stage = self._stage(i, name, Jx, drift - desired)
+            residual = float(np.linalg.norm(J @ self._x[:nv] + drift - desired))
+            if metric is not None and residual > MET * (1.0 + np.linalg.norm(desired)):
+                # The level cannot be met: redo it as least squares in task-force space (App. A).
+                self._x, self._Z = x, Z
+                Lambda = metric.inertia(J)
+                stage = self._stage(i, name, Lambda @ Jx, Lambda @ (drift - desired))
+                residual = float(np.linalg.norm(J @ self._x[:nv] + drift - desired))
+                self._null = null_space(Jx @ Z, Z.shape[1])  # Λ may be singular: hold all of J
+            self._hold()
+            reports.append(LevelReport(name, residual, stage.status, time.perf_counter() - start, stage.detail))
+        for name, (M, r) in (
+            ("regularisation:acceleration-energy", _energy_objective(p)),
+            ("regularisation:torque", (p.torque_map * d, p.torque_offset)),
+        ):
+            start = time.perf_counter()
+            stage = self._stage(len(reports), name, M, r)
+            self._hold()
+            reports.append(LevelReport(name, float("nan"), stage.status, time.perf_counter() - start, stage.detail))
+        x = self._x * d
+        broken = hard.violations(x, HARD_TOLERANCE)
+        if broken:
+            worst = sorted(broken.items(), key=lambda item: -item[1])
+            listed = ", ".join(f"{name} by {v:.3g}" for name, v in worst[:8])
+            more = f" and {len(worst) - 8} more" if len(worst) > 8 else ""
+            self._warnings.append(f"hard constraints broken by the command (normalised rows): {listed}{more}")
+        return QPSolution(x[:nv], x[nv:], reports, hard.active(x, ACTIVE_TOLERANCE), self._warnings)
+
+    # ---- one stage ------------------------------------------------------------------------------
+
+    def _stage(self, index: int, name: str, M: np.ndarray, r: np.ndarray) -> _Stage:
+        """min ½‖M x + r‖² over x = x̂ + Z z under the inequalities; updates x̂ and sets the null
+        space the next stages keep (``self._null``)."""
+        x, Z = self._x, self._Z
+        k = Z.shape[1]
+        scale = max(float(np.abs(M).max(initial=0.0)), 1e-12)
+        Mz = (M @ Z) / scale
+        rz = (M @ x + r) / scale
+        C, l, u, fixed_ok = self._reduced_inequalities(x, Z)
+        first, self._first = self._first, False
+        if k == 0 or np.abs(Mz).max(initial=0.0) < NEGLIGIBLE:
+            self._null = np.eye(k)
+            if fixed_ok and _feasible(C, l, u, np.zeros(k)):
+                return _Stage("no freedom left")
+            # Only the first stage can start infeasible: find the nearest feasible point.
+            Mz, rz = np.zeros((0, k)), np.zeros(0)
+            z_ls = np.zeros(k)
+        else:
+            z_ls, self._null = least_squares_and_null_space(Mz, rz)
+        if fixed_ok and _feasible(C, l, u, z_ls):
+            self._x = x + Z @ z_ls
+            return _Stage("solved", "least-squares step")
+        self.counts["qp"] += 1
+        H, g = _regularised_objective(Mz, rz)
+        z, certificate, status = _proximal(lambda H, g: self.qp.solve(index, H, g, C, l, u), H, g, Mz, rz, C, l, u)
+        detail = f"{status}; KKT violation {certificate.violation:.1e}, stationarity {certificate.stationarity:.1e}"
+        if fixed_ok and certificate.ok:
+            self.counts["certified"] += 1
+            self._x = x + Z @ z
+            return _Stage("solved", detail)
+        if self.solver != "daqp":
+            z_daqp, rescued, rescue = _proximal(lambda H, g: solve_daqp(H, g, C, l, u), H, g, Mz, rz, C, l, u)
+            if fixed_ok and rescued.ok:
+                self.counts["fallback"] += 1
+                self._x = x + Z @ z_daqp
+                self._warnings.append(f"{name}: {self.solver} did not solve it ({detail}); DAQP's solution is certified")
+                return _Stage("solved:daqp", f"{detail}; then {rescue}")
+            if _better(rescued, certificate):
+                z, certificate = z_daqp, rescued
+                detail += f"; then {rescue}, KKT violation {rescued.violation:.1e}, stationarity {rescued.stationarity:.1e}"
+        self.counts["uncertified"] += 1
+        if fixed_ok and certificate.violation <= ACCEPTABLE:
+            self._x = x + Z @ z
+            self._warnings.append(f"{name}: not certified optimal ({detail}); the best feasible point found is used")
+            return _Stage("suboptimal", detail)
+        if first:
+            return self._relax(name, Mz, rz, detail)
+        self._warnings.append(f"{name}: no feasible step found ({detail}); the level took no step")
+        return _Stage("failed", detail)
+
+    def _relax(self, name: str, Mz: np.ndarray, rz: np.ndarray, detail: str) -> _Stage:
+        """Level 0 has no feasible point: drop its inequalities for this tick (the command's
+        broken rows are then named by the final check)."""
+        n = self._C.shape[1]
+        self._C, self._l, self._u = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        z, self._null = least_squares_and_null_space(Mz, rz) if Mz.shape[0] else (np.zeros(self._Z.shape[1]), self._null)
+        self._x = self._x + self._Z @ z
+        self._warnings.append(
+            f"level 0 is infeasible ({detail}): the inequalities (contact conditions, limits) were dropped for this "
+            f"tick, from {name} on"
+        )
+        return _Stage("relaxed", detail)
+
+    def _reduced_inequalities(self, x: np.ndarray, Z: np.ndarray):
+        """l ≤ C (x + Z z) ≤ u as unit rows in z, and whether x meets the rows z cannot move.
+
+        After the first stage, x met every row to the stages' tolerance; the bounds are widened to
+        contain z = 0 plus ``FEASIBILITY`` so that a level is never made infeasible by the
+        rounding of the one above it.
+        """
+        C, l, u = self._C, self._l, self._u
+        Cx = C @ x
+        Cz = C @ Z
+        norms = np.linalg.norm(Cz, axis=1)
+        movable = norms > 1e-9
+        fixed_ok = bool(np.all((Cx[~movable] <= u[~movable] + HARD_TOLERANCE) & (Cx[~movable] >= l[~movable] - HARD_TOLERANCE)))
+        scale = 1.0 / norms[movable]
+        lower, upper = l[movable] - Cx[movable], u[movable] - Cx[movable]
+        if not self._first:
+            lower = np.minimum(lower, 0.0) - FEASIBILITY
+            upper = np.maximum(upper, 0.0) + FEASIBILITY
+        return Cz[movable] * scale[:, None], lower * scale, upper * scale, fixed_ok
+
+    def _hold(self) -> None:
+        """Keep the last stage's quantity fixed from now on: restrict Z to its null space."""
+        self._Z = self._Z @ self._null
+
+
+def _proximal(solve, H, g, Mz, rz, C, l, u) -> tuple[np.ndarray, Certificate, str]:
+    """Proximal-point iterations min f(z) + ε/2‖z − z_k‖² (ε = ``TIKHONOV``, already in H), each
+    solved by ``solve(H, g)`` and polished on its active set, until a point certifies: the
+    anchor z_k moves to each iterate, so the regularisation leaves no bias. Returns the first
+    certified point, else the best one, its certificate and the solver's words."""
+    anchor = np.zeros(H.shape[0])
+    best = None
+    for iteration in range(1, PROXIMAL_ITERATIONS + 1):
+        result = solve(H, g - TIKHONOV * anchor)
+        z, certificate = polish(Mz, rz, C, l, u, result.z, result.dual)
+        status = result.status if iteration == 1 else f"{result.status} after {iteration} proximal iterations"
+        if best is None or _better(certificate, best[1]):
+            best = (z, certificate, status)
+        if certificate.ok:
+            break
+        anchor = z if certificate.violation <= FEASIBILITY else result.z
+    return best
+
+
+def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The stage's QP objective at unit scale, made positive definite by ``TIKHONOV`` · I.
+
+    A stage's Hessian MᵀM is singular wherever the level leaves freedom. The QP solvers only have
+    to find the active set; the stage is then solved exactly on it (``polish``), so the small
+    bias the regularisation gives the solver's point does not remain. Without rows (a stage with
+    no objective), the nearest feasible point is sought.
+    """
+    k = Mz.shape[1]
+    if Mz.shape[0] == 0:
+        return np.eye(k), np.zeros(k)
+    H = Mz.T @ Mz
+    size = float(np.linalg.norm(H))
+    return H / size + TIKHONOV * np.eye(k), Mz.T @ rz / size
+
+
+def _feasible(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray) -> bool:
+    Cz = C @ z
+    return bool(np.all((Cz <= u) & (Cz >= l)))
+
+
+def _better(a: Certificate, b: Certificate) -> bool:
+    """Whether certificate a is of a better point than b: feasible first, then more stationary."""
+    if (a.violation <= FEASIBILITY) != (b.violation <= FEASIBILITY):
+        return a.violation <= FEASIBILITY
+    return a.stationarity < b.stationarity if a.violation <= FEASIBILITY else a.violation < b.violation
+
+
+def stack_level_name(stack: Stack, i: int) -> str:
+    """``level<i>: task + task`` for reports."""
+    return f"level{i + 1}: {stack.levels[i]!r}"
+
+
+def _energy_objective(p: TickProblem) -> tuple[np.ndarray, np.ndarray]:
+    """½ (q̈ − q̈₀)ᵀ A (q̈ − q̈₀) = ½‖Lᵀ (q̈ − q̈₀)‖², A = L Lᵀ, q̈₀ the motion under zero torque
+    with the contacts held (5.34–5.37), as (M, r) over x."""
+    qdd0 = _zero_torque_acceleration(p)
+    Lt = np.linalg.cholesky(p.A).T
+    return np.hstack([Lt, np.zeros((p.nv, p.nf))]), -Lt @ qdd0
+
+
+def _zero_torque_acceleration(p: TickProblem) -> np.ndarray:
+    """q̈₀: the motion under Γᵏ = 0 with the rigid contacts held (5.15 with Γ = 0)."""
+    nv, nf = p.nv, p.nf
+    K = np.block([[p.A, p.Jc.T], [p.Jc, np.zeros((nf, nf))]])
+    rhs = np.concatenate([-(p.b + p.g), -p.Jc_drift])
+    try:
+        return np.linalg.solve(K, rhs)[:nv]
+    except np.linalg.LinAlgError:  # redundant contact rows: the KKT matrix is singular
+        return np.linalg.lstsq(K, rhs, rcond=None)[0][:nv]
+
+
+class _TaskInertia:
+    """Λ_j = (J_j A⁻¹ N_cᵀ J_jᵀ)⁺ (5.24) of each level at one tick (A⁻¹ N_cᵀ computed once)."""
+
+    def __init__(self, p: TickProblem):
+        A_inv = np.linalg.inv(p.A)
+        self.A_inv = A_inv
+        if p.nf:
+            Upsilon_c = p.Jc @ A_inv @ p.Jc.T
+            Lambda_c = psd_pseudo_inverse(Upsilon_c, float(np.linalg.norm(Upsilon_c, 2)))
+            AJ = A_inv @ p.Jc.T
+            self.A_inv_Nc_T = A_inv - AJ @ Lambda_c @ AJ.T
+        else:
+            self.A_inv_Nc_T = A_inv
+
+    def inertia(self, J: np.ndarray) -> np.ndarray:
+        """Λ_j (m, m) for the level Jacobian J (m, nv)."""
+        reference = float(np.linalg.norm(J @ self.A_inv @ J.T, 2))
+        return psd_pseudo_inverse(J @ self.A_inv_Nc_T @ J.T, reference)

@@ -1,0 +1,110 @@
+"""Level 0 of the cascade: the hard rows in x = (q̈, f_c), each of unit norm.
+
+Equalities A x = b: the unactuated rows of (5.2) (a floating base's 6 virtual joints carry no
+torque, (5.29)) and J_c q̈ + J̇_c q̇ = 0 for the rigid contacts. Inequalities l ≤ C x ≤ u: every
+contact's conditions (Fig. 5.4, ``tasks.contact``), the torque limits and the joint limits as q̈
+bounds. Rows are normalised so that every tolerance means the same thing on every row (N, N·m or
+rad/s² alike become units of the row).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tasks.stack import Stack
+from wbc.formulation import TickProblem
+
+
+@dataclass(frozen=True)
+class HardConstraints:
+    """A x = b (rows named ``eq_names``) and l ≤ C x ≤ u (rows named ``names``), unit rows."""
+
+    A: np.ndarray
+    b: np.ndarray
+    eq_names: list[str]
+    C: np.ndarray
+    l: np.ndarray
+    u: np.ndarray
+    names: list[str]
+
+    def violations(self, x: np.ndarray, tol: float) -> dict[str, float]:
+        """Rows that x breaks by more than ``tol`` (normalised units), with the amount."""
+        out = {}
+        eq = np.abs(self.A @ x - self.b)
+        for name, v in zip(self.eq_names, eq):
+            if v > tol:
+                out[name] = float(v)
+        Cx = self.C @ x
+        excess = np.maximum(Cx - self.u, self.l - Cx)
+        for name, v in zip(self.names, excess):
+            if v > tol:
+                out[name] = float(v)
+        return out
+
+    def scaled(self, d: np.ndarray) -> HardConstraints:
+        """The same rows over x̃ = x / d (columns scaled by d), renormalised to unit norm."""
+        A, b = _unit_rows(self.A * d, self.b)
+        C, l, u = _unit_rows(self.C * d, self.l, self.u)
+        return HardConstraints(A, b, self.eq_names, C, l, u, self.names)
+
+    def active(self, x: np.ndarray, tol: float) -> list[str]:
+        """Inequalities within ``tol`` of a bound at x."""
+        Cx = self.C @ x
+        at_bound = (self.u - Cx < tol) | (Cx - self.l < tol)
+        return [name for name, a in zip(self.names, at_bound) if a]
+
+
+def _unit_rows(M: np.ndarray, *vectors: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Rows scaled to unit norm (a zero row is kept as it is)."""
+    norms = np.linalg.norm(M, axis=1)
+    scale = 1.0 / np.where(norms > 1e-12, norms, 1.0)
+    return (M * scale[:, None], *(v * scale for v in vectors))
+
+
+def hard_constraints(p: TickProblem, stack: Stack) -> HardConstraints:
+    """Level 0 of ``stack`` at the tick ``p`` (see the module docstring)."""
+    nv, nf = p.nv, p.nf
+    n = nv + nf
+    n_virtual = p.robot.n_virtual
+    eq_rows, eq_rhs, eq_names = [], [], []
+    if n_virtual:
+        eq_rows.append(np.hstack([p.A[:n_virtual], p.Jc.T[:n_virtual]]))
+        eq_rhs.append(-(p.b + p.g)[:n_virtual])
+        eq_names += [f"dynamics:virtual{i}" for i in range(n_virtual)]
+    if nf:
+        eq_rows.append(np.hstack([p.Jc, np.zeros((nf, nf))]))
+        eq_rhs.append(-p.Jc_drift)
+        for contact, rows in p.contact_slices.items():
+            eq_names += [f"{contact}:held{i}" for i in range(rows.stop - rows.start)]
+    A, b = _unit_rows(np.vstack(eq_rows), np.concatenate(eq_rhs)) if eq_rows else (np.zeros((0, n)), np.zeros(0))
+    C_rows, lower, upper, names = [], [], [], []
+    for contact in p.contacts:
+        Cc, dc, labels = contact.inequalities()
+        rows = np.zeros((Cc.shape[0], n))
+        where = p.contact_slices[contact.name]
+        rows[:, nv + where.start : nv + where.stop] = Cc
+        C_rows.append(rows)
+        lower.append(np.full(len(dc), -np.inf))
+        upper.append(dc)
+        names += [f"{contact.name}:{label}" for label in labels]
+    if stack.torque_limits is not None:
+        tau_max = stack.torque_limits.bounds(p.robot)
+        C_rows.append(p.torque_map)
+        lower.append(-tau_max - p.torque_offset)
+        upper.append(tau_max - p.torque_offset)
+        names += [f"torque:{j}" for j in p.robot.actuated_joints]
+    if stack.joint_limits is not None:
+        qdd_min, qdd_max = stack.joint_limits.acceleration_bounds(p.robot)
+        rows = np.zeros((p.robot.k, n))
+        rows[:, n_virtual : n_virtual + p.robot.k] = np.eye(p.robot.k)
+        C_rows.append(rows)
+        lower.append(qdd_min)
+        upper.append(qdd_max)
+        names += [f"joint:{j}" for j in p.robot.actuated_joints]
+    if C_rows:
+        C, l, u = _unit_rows(np.vstack(C_rows), np.concatenate(lower), np.concatenate(upper))
+    else:
+        C, l, u = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+    return HardConstraints(A, b, eq_names, C, l, u, names)

@@ -1,0 +1,104 @@
+"""One QP of a cascade stage, min ½ zᵀHz + gᵀz s.t. l ≤ C z ≤ u, by the solver of choice.
+
+Each solver only has to find the active set: the stage then recomputes the solution exactly on
+that set and certifies it (``wbc.hqp.certificate``), so a solver's tolerance never becomes the
+level's error. A solver's outcome is a :class:`QPResult`; nothing here decides what is optimal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import daqp
+import numpy as np
+import proxsuite
+import qpsolvers
+
+SOLVERS = ("proxqp", "daqp", "quadprog", "osqp", "clarabel")
+"""Selectable QP solvers: ProxQP and DAQP through their own APIs, the others through ``qpsolvers``."""
+PROXQP_EPS = 1e-6
+"""ProxQP's absolute tolerance on the stage's normalised rows and unit-scaled objective."""
+PROXQP_MAX_ITER = 50
+"""ProxQP's outer and inner iteration caps. Its iterate at the cap is still polished and
+certified (its active set is usually right long before its tolerance is met)."""
+DAQP_PROXIMAL = 0.0
+"""DAQP's proximal weight for a stage's semidefinite Hessian (DAQP needs a positive definite one
+otherwise); the bias it leaves is removed by the exact recomputation on the active set."""
+
+
+@dataclass
+class QPResult:
+    """The solver's point, its multipliers of the rows (positive at an upper bound, negative at a
+    lower one; None if the solver gives none), whether it claims success, and its own words."""
+
+    z: np.ndarray
+    dual: np.ndarray | None
+    ok: bool
+    status: str
+
+
+class QPSolver:
+    """Solves stage QPs with one solver; ProxQP's workspaces are kept per stage and shape."""
+
+    def __init__(self, solver: str = "proxqp"):
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown QP solver {solver!r}; choose from {SOLVERS}")
+        if solver not in ("proxqp", "daqp") and solver not in qpsolvers.available_solvers:
+            raise ValueError(
+                f"QP solver {solver!r} is not installed (pip install the 'solvers' extra); "
+                f"installed: {sorted({'proxqp', 'daqp', *qpsolvers.available_solvers} & set(SOLVERS))}"
+            )
+        self.name = solver
+        self._proxqp: dict[int, proxsuite.proxqp.dense.QP] = {}
+
+    def solve(self, stage: int, H: np.ndarray, g: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray) -> QPResult:
+        """Solve with this solver (``stage`` keys ProxQP's reusable workspace)."""
+        if self.name == "proxqp":
+            return self._solve_proxqp(stage, H, g, C, l, u)
+        if self.name == "daqp":
+            return solve_daqp(H, g, C, l, u)
+        return _solve_qpsolvers(self.name, H, g, C, l, u)
+
+    def _solve_proxqp(self, stage: int, H, g, C, l, u) -> QPResult:
+        n, n_in = H.shape[0], C.shape[0]
+        qp = self._proxqp.get(stage)
+        no_equalities = (np.zeros((0, n)), np.zeros(0))
+        if qp is None or (qp.model.dim, qp.model.n_in) != (n, n_in):
+            qp = proxsuite.proxqp.dense.QP(n, 0, n_in)
+            settings = qp.settings
+            settings.eps_abs, settings.eps_rel = PROXQP_EPS, 0.0
+            settings.max_iter, settings.max_iter_in = PROXQP_MAX_ITER, PROXQP_MAX_ITER
+            # The stage's bounds are widened to contain z = 0, so it is never infeasible:
+            # infeasibility is certified only for real (the defaults, 1e-4, fire on degenerate
+            # stages with many friction/CoP rows active).
+            settings.eps_primal_inf = settings.eps_dual_inf = 1e-12
+            settings.initial_guess = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+            settings.verbose = False
+            qp.init(H, g, *no_equalities, C, l, u)
+            self._proxqp[stage] = qp
+        else:
+            qp.update(H, g, *no_equalities, C, l, u)
+        qp.solve()
+        status = qp.results.info.status
+        ok = status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+        x = qp.results.x
+        if not np.all(np.isfinite(x)):
+            return QPResult(np.zeros(n), None, False, "proxqp returned a non-finite point")
+        return QPResult(x.copy(), qp.results.z.copy(), ok, "proxqp:" + str(status).rsplit(".", 1)[-1].lower())
+
+
+def solve_daqp(H, g, C, l, u) -> QPResult:
+    """DAQP (dual active set) with proximal iterations for a semidefinite H."""
+    x, _, exitflag, info = daqp.solve(H, g, C, u, l, np.zeros(len(u), dtype=np.intc), eps_prox=DAQP_PROXIMAL)
+    ok = exitflag == 1 and bool(np.all(np.isfinite(x)))
+    return QPResult(np.asarray(x) if ok else np.zeros(H.shape[0]), np.asarray(info["lam"]) if ok else None, ok, f"daqp:exitflag {exitflag}")
+
+
+def _solve_qpsolvers(solver: str, H, g, C, l, u) -> QPResult:
+    finite_u, finite_l = np.isfinite(u), np.isfinite(l)
+    G = np.vstack([C[finite_u], -C[finite_l]])
+    h = np.concatenate([u[finite_u], -l[finite_l]])
+    z = qpsolvers.solve_qp(H + 1e-12 * np.eye(H.shape[0]), g, G, h, solver=solver)
+    if z is None or not np.all(np.isfinite(z)):
+        return QPResult(np.zeros(H.shape[0]), None, False, f"{solver}: no solution")
+    return QPResult(np.asarray(z), None, True, f"{solver}: solved")
