@@ -34,7 +34,7 @@ import numpy as np
 
 from tasks.stack import Stack
 from wbc.formulation import TickProblem
-from wbc.hqp.certificate import FEASIBILITY, Certificate, polish
+from wbc.hqp.certificate import CERTIFIED_SLACK, FEASIBILITY, Certificate, guesses, polish, refine
 from wbc.hqp.constraints import HardConstraints, hard_constraints
 from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
 from wbc.hqp.qp import QPSolver, solve_daqp
@@ -48,8 +48,6 @@ ACTIVE_TOLERANCE = 1e-7
 """An inequality whose slack is below this (normalised units) is reported active."""
 TIKHONOV = 1e-6
 """Regularisation of a stage's unit-scaled Hessian for the QP solver (see ``_regularised_objective``)."""
-PROXIMAL_ITERATIONS = 8
-"""Proximal-point iterations of a stage's QP before it counts as not solved (see ``_proximal``)."""
 FORCE_SCALE = 0.0
 ACCEPTABLE = 1e-8
 """An uncertified stage's point is still taken (status ``suboptimal``) if it breaks no row by more."""
@@ -117,6 +115,7 @@ class HierarchicalQP:
         self.qp = QPSolver(solver)
         self.solver = solver
         self.counts: Counter[str] = Counter()
+        self._memory: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def solve(self, p: TickProblem, stack: Stack) -> QPSolution:
         """Solve the cascade at the tick ``p``; every level reported, every failure named."""
@@ -169,13 +168,18 @@ class HierarchicalQP:
 
     def _stage(self, index: int, name: str, M: np.ndarray, r: np.ndarray) -> _Stage:
         """min ½‖M x + r‖² over x = x̂ + Z z under the inequalities; updates x̂ and sets the null
-        space the next stages keep (``self._null``)."""
+        space the next stages keep (``self._null``).
+
+        In turn, until one certifies: the unconstrained least-squares step; the stage solved on
+        the active set this stage had at the previous tick; the chosen QP solver's active set,
+        refined by primal active-set iterations; the same with DAQP.
+        """
         x, Z = self._x, self._Z
         k = Z.shape[1]
         scale = max(float(np.abs(M).max(initial=0.0)), 1e-12)
         Mz = (M @ Z) / scale
         rz = (M @ x + r) / scale
-        C, l, u, fixed_ok = self._reduced_inequalities(x, Z)
+        C, l, u, movable, fixed_ok = self._reduced_inequalities(x, Z)
         first, self._first = self._first, False
         if k == 0 or np.abs(Mz).max(initial=0.0) < NEGLIGIBLE:
             self._null = np.eye(k)
@@ -188,34 +192,64 @@ class HierarchicalQP:
             z_ls, self._null = least_squares_and_null_space(Mz, rz)
         if fixed_ok and _feasible(C, l, u, z_ls):
             self._x = x + Z @ z_ls
+            self._remember(index, movable, C, l, u, z_ls)
             return _Stage("solved", "least-squares step")
+        if not fixed_ok:
+            return self._relax(name, Mz, rz, "level 0's fixed rows are broken") if first else self._fail(name, "fixed rows broken")
+        M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
+        remembered = self._memory.get(index)
+        if remembered is not None and remembered[0].shape == movable.shape:
+            sets = [(remembered[0][movable], remembered[1][movable])]
+            z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), sets)
+            if certificate.ok:
+                self.counts["warm"] += 1
+                return self._take(index, movable, C, l, u, z, "solved", "previous tick's active set")
         self.counts["qp"] += 1
-        H, g = _regularised_objective(Mz, rz)
-        z, certificate, status = _proximal(lambda H, g: self.qp.solve(index, H, g, C, l, u), H, g, Mz, rz, C, l, u)
-        detail = f"{status}; KKT violation {certificate.violation:.1e}, stationarity {certificate.stationarity:.1e}"
-        if fixed_ok and certificate.ok:
-            self.counts["certified"] += 1
-            self._x = x + Z @ z
-            return _Stage("solved", detail)
-        if self.solver != "daqp":
-            z_daqp, rescued, rescue = _proximal(lambda H, g: solve_daqp(H, g, C, l, u), H, g, Mz, rz, C, l, u)
-            if fixed_ok and rescued.ok:
+        H, g = _regularised_objective(M_qp, r_qp)
+        tried, best = [], None
+        for solver in (self.qp.name, "daqp") if self.qp.name != "daqp" else ("daqp",):
+            result = self.qp.solve(index, H, g, C, l, u) if solver == self.qp.name else solve_daqp(H, g, C, l, u)
+            z, certificate = polish(M_qp, r_qp, C, l, u, result.z, guesses(C, l, u, result.z, result.dual))
+            words = result.status
+            if not certificate.ok and certificate.violation <= ACCEPTABLE:
+                z, certificate, iterations = refine(M_qp, r_qp, C, l, u, z)
+                words += f", refined in {iterations} active-set iterations"
+            tried.append(f"{words}: KKT violation {certificate.violation:.1e}, stationarity {certificate.stationarity:.1e}")
+            if certificate.ok:
+                if solver == self.qp.name:
+                    self.counts["certified"] += 1
+                    return self._take(index, movable, C, l, u, z, "solved", tried[-1])
                 self.counts["fallback"] += 1
-                self._x = x + Z @ z_daqp
-                self._warnings.append(f"{name}: {self.solver} did not solve it ({detail}); DAQP's solution is certified")
-                return _Stage("solved:daqp", f"{detail}; then {rescue}")
-            if _better(rescued, certificate):
-                z, certificate = z_daqp, rescued
-                detail += f"; then {rescue}, KKT violation {rescued.violation:.1e}, stationarity {rescued.stationarity:.1e}"
+                self._warnings.append(f"{name}: {self.qp.name} did not solve it ({tried[0]}); DAQP's solution is certified")
+                return self._take(index, movable, C, l, u, z, "solved:daqp", "; then ".join(tried))
+            if best is None or _better(certificate, best[1]):
+                best = (z, certificate)
+        detail = "; then ".join(tried)
         self.counts["uncertified"] += 1
-        if fixed_ok and certificate.violation <= ACCEPTABLE:
-            self._x = x + Z @ z
+        z, certificate = best
+        if certificate.violation <= ACCEPTABLE:
             self._warnings.append(f"{name}: not certified optimal ({detail}); the best feasible point found is used")
-            return _Stage("suboptimal", detail)
+            return self._take(index, movable, C, l, u, z, "suboptimal", detail)
         if first:
             return self._relax(name, Mz, rz, detail)
+        return self._fail(name, detail)
+
+    def _take(self, index, movable, C, l, u, z, status: str, detail: str) -> _Stage:
+        self._x = self._x + self._Z @ z
+        self._remember(index, movable, C, l, u, z)
+        return _Stage(status, detail)
+
+    def _fail(self, name: str, detail: str) -> _Stage:
         self._warnings.append(f"{name}: no feasible step found ({detail}); the level took no step")
         return _Stage("failed", detail)
+
+    def _remember(self, index: int, movable: np.ndarray, C, l, u, z: np.ndarray) -> None:
+        """Keep the stage's active set (as masks over level 0's inequality rows) for the next tick."""
+        Cz = C @ z
+        upper, lower = np.zeros(movable.shape, bool), np.zeros(movable.shape, bool)
+        upper[movable] = u - Cz <= CERTIFIED_SLACK
+        lower[movable] = (Cz - l <= CERTIFIED_SLACK) & ~upper[movable]
+        self._memory[index] = (upper, lower)
 
     def _relax(self, name: str, Mz: np.ndarray, rz: np.ndarray, detail: str) -> _Stage:
         """Level 0 has no feasible point: drop its inequalities for this tick (the command's
@@ -231,7 +265,8 @@ class HierarchicalQP:
         return _Stage("relaxed", detail)
 
     def _reduced_inequalities(self, x: np.ndarray, Z: np.ndarray):
-        """l ≤ C (x + Z z) ≤ u as unit rows in z, and whether x meets the rows z cannot move.
+        """l ≤ C (x + Z z) ≤ u as unit rows in z, the mask of level 0's rows z can move, and
+        whether x meets the rows it cannot.
 
         After the first stage, x met every row to the stages' tolerance; the bounds are widened to
         contain z = 0 plus ``FEASIBILITY`` so that a level is never made infeasible by the
@@ -248,30 +283,11 @@ class HierarchicalQP:
         if not self._first:
             lower = np.minimum(lower, 0.0) - FEASIBILITY
             upper = np.maximum(upper, 0.0) + FEASIBILITY
-        return Cz[movable] * scale[:, None], lower * scale, upper * scale, fixed_ok
+        return Cz[movable] * scale[:, None], lower * scale, upper * scale, movable, fixed_ok
 
     def _hold(self) -> None:
         """Keep the last stage's quantity fixed from now on: restrict Z to its null space."""
         self._Z = self._Z @ self._null
-
-
-def _proximal(solve, H, g, Mz, rz, C, l, u) -> tuple[np.ndarray, Certificate, str]:
-    """Proximal-point iterations min f(z) + ε/2‖z − z_k‖² (ε = ``TIKHONOV``, already in H), each
-    solved by ``solve(H, g)`` and polished on its active set, until a point certifies: the
-    anchor z_k moves to each iterate, so the regularisation leaves no bias. Returns the first
-    certified point, else the best one, its certificate and the solver's words."""
-    anchor = np.zeros(H.shape[0])
-    best = None
-    for iteration in range(1, PROXIMAL_ITERATIONS + 1):
-        result = solve(H, g - TIKHONOV * anchor)
-        z, certificate = polish(Mz, rz, C, l, u, result.z, result.dual)
-        status = result.status if iteration == 1 else f"{result.status} after {iteration} proximal iterations"
-        if best is None or _better(certificate, best[1]):
-            best = (z, certificate, status)
-        if certificate.ok:
-            break
-        anchor = z if certificate.violation <= FEASIBILITY else result.z
-    return best
 
 
 def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

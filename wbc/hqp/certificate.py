@@ -1,12 +1,19 @@
-"""Exactness of one cascade stage: recompute a solver's point on its active set, and certify it.
+"""Exactness of one cascade stage: solve it on an active set, refine it, and certify it.
 
 A stage is min ½‖M z + r‖² s.t. l ≤ C z ≤ u (rows of C of unit norm). A point z is optimal iff
 it is feasible and the gradient Mᵀ(M z + r) is balanced by non-negative multipliers of the rows
-at a bound (the KKT conditions of a convex QP); :func:`certify` measures both, finding the
+at a bound (the KKT conditions of a convex QP). :func:`certify` measures both, finding the
 multipliers by non-negative least squares, so degenerate active sets (a friction pyramid at
-zero normal force: every face at its bound) are handled. :func:`polish` takes the active set a
-solver found, solves the stage on it as an equality-constrained least-squares problem (exactly,
-by QR/SVD), and keeps the first candidate that certifies.
+zero normal force: every face at its bound) are handled.
+
+A QP solver's point is only as exact as its tolerance, and the stage's Hessian MᵀM is singular
+wherever the level leaves freedom, which active-set solvers do not accept and first-order ones
+converge on slowly. So the solver is used to *find* the active set: :func:`polish` solves the
+stage on a guessed active set exactly, as an equality-constrained least-squares problem (by
+QR/SVD), and :func:`refine` runs primal active-set iterations (steps to the working set's
+minimiser with a ratio test, rows added where a step is blocked, dropped where their multiplier
+has the wrong sign) from a feasible point until it certifies — exact on any active set, and
+usually done in zero or one iteration from a good guess.
 """
 
 from __future__ import annotations
@@ -27,10 +34,13 @@ RESIDUAL_FLOOR = 1e-12
 """A residual below this fraction of 1 + ‖r‖ (r the stage's starting residual) counts as met."""
 CERTIFIED_SLACK = 1e-9
 """Rows within this of a bound may carry a multiplier in the certificate (complementarity)."""
-ADDITIONS = 3
-"""Rounds in which rows an exact step pushed past their bound join the active set."""
 ACTIVE_SLACKS = (1e-6, 1e-9)
-"""Slacks under which a row is taken as active, tried in turn when guessing the active set."""
+"""Slacks under which a row of a solver's point is taken as active, tried in turn."""
+REFINE_ITERATIONS = 60
+"""Primal active-set iterations of :func:`refine` before it gives up."""
+
+ActiveSet = tuple[np.ndarray, np.ndarray]
+"""(upper, lower): boolean masks of the rows held at their upper and at their lower bound."""
 
 
 @dataclass(frozen=True)
@@ -48,56 +58,51 @@ class Certificate:
 def certify(M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray) -> Certificate:
     """The KKT residuals of z for min ½‖M z + r‖² s.t. l ≤ C z ≤ u."""
     residual = M @ z + r
-    gradient = M.T @ residual
     Cz = C @ z
     violation = float(max(np.max(Cz - u, initial=0.0), np.max(l - Cz, initial=0.0)))
+    remaining = float(np.linalg.norm(residual))
+    if remaining <= RESIDUAL_FLOOR * (1.0 + float(np.linalg.norm(r))):
+        return Certificate(violation, 0.0)  # the level is met: nothing is left to remove
+    gradient = M.T @ residual
     upper, lower = u - Cz <= CERTIFIED_SLACK, Cz - l <= CERTIFIED_SLACK
     G = np.hstack([C[upper].T, -C[lower].T])
     if G.shape[1]:
         _, unbalanced = scipy.optimize.nnls(G, -gradient, maxiter=50 * G.shape[1])
     else:
         unbalanced = float(np.linalg.norm(gradient))
-    if not M.size:
-        return Certificate(violation, float(unbalanced))
-    remaining = float(np.linalg.norm(residual))
-    if remaining <= RESIDUAL_FLOOR * (1.0 + float(np.linalg.norm(r))):
-        return Certificate(violation, 0.0)  # the level is met: nothing is left to remove
     return Certificate(violation, float(unbalanced) / (float(np.linalg.norm(M)) * remaining))
 
 
-def polish(
-    M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, dual: np.ndarray | None
-) -> tuple[np.ndarray, Certificate]:
-    """The exact solution on the active set of the solver's point z (and multipliers ``dual``).
-
-    Candidate active sets: the rows within each of ``ACTIVE_SLACKS`` of a bound, and the rows
-    with a nonzero multiplier. Returns the first candidate that certifies, else the feasible
-    candidate with the smallest stationarity error, or z itself if none is feasible.
-    """
+def guesses(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, dual: np.ndarray | None) -> list[ActiveSet]:
+    """Active sets a solver's point z (and its multipliers ``dual``) suggest: the rows within
+    each of ``ACTIVE_SLACKS`` of a bound, and the rows with a nonzero multiplier."""
     Cz = C @ z
-    candidates = []
+    sets = []
     for slack in ACTIVE_SLACKS:
-        upper, lower = u - Cz <= slack, Cz - l <= slack
-        candidates.append((upper, lower & ~upper))
+        upper = u - Cz <= slack
+        sets.append((upper, (Cz - l <= slack) & ~upper))
     if dual is not None:
         scale = max(1.0, float(np.abs(dual).max(initial=0.0)))
-        candidates.append(((dual > 1e-9 * scale) & np.isfinite(u), (dual < -1e-9 * scale) & np.isfinite(l)))
+        sets.append(((dual > 1e-9 * scale) & np.isfinite(u), (dual < -1e-9 * scale) & np.isfinite(l)))
+    return sets
+
+
+def polish(
+    M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, sets: list[ActiveSet]
+) -> tuple[np.ndarray, Certificate]:
+    """The stage solved exactly on each active set of ``sets`` (the solution nearest z), until
+    one certifies. Returns it, else the feasible candidate with the smallest stationarity error,
+    else z itself, with its certificate."""
     best = None
     seen = set()
-    for upper, lower in candidates:
+    for upper, lower in sets:
         key = (upper.tobytes(), lower.tobytes())
         if key in seen:
             continue
         seen.add(key)
-        for _ in range(ADDITIONS + 1):
-            active = upper | lower
-            candidate = _least_squares_on(M, r, C[active], np.where(upper, u, l)[active], z)
-            certificate = certify(M, r, C, l, u, candidate)
-            Cz_new = C @ candidate
-            above, below = Cz_new > u + FEASIBILITY, Cz_new < l - FEASIBILITY
-            if certificate.ok or not (above.any() or below.any()):
-                break
-            upper, lower = upper | above, lower | below  # rows the step pushed past a bound join the set
+        active = upper | lower
+        candidate = _least_squares_on(M, r, C[active], np.where(upper, u, l)[active], z)
+        certificate = certify(M, r, C, l, u, candidate)
         if certificate.ok:
             return candidate, certificate
         if certificate.violation <= FEASIBILITY and (best is None or certificate.stationarity < best[1].stationarity):
@@ -105,10 +110,54 @@ def polish(
     return best or (z, certify(M, r, C, l, u, z))
 
 
+def refine(
+    M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray
+) -> tuple[np.ndarray, Certificate, int]:
+    """Primal active-set iterations from z (feasible, or nearly: a row it breaks joins the
+    working set and is met exactly by the next step). Returns the point, its certificate and
+    the iterations taken."""
+    Cz = C @ z
+    upper, lower = u - Cz <= CERTIFIED_SLACK, Cz - l <= CERTIFIED_SLACK
+    lower &= ~upper
+    for iteration in range(REFINE_ITERATIONS):
+        active = upper | lower
+        target = _least_squares_on(M, r, C[active], np.where(upper, u, l)[active], z)
+        step = target - z
+        if np.linalg.norm(step) <= 1e-13 * (1.0 + np.linalg.norm(z)):
+            certificate = certify(M, r, C, l, u, z)
+            if certificate.ok:
+                return z, certificate, iteration
+            # Optimal on the working set but not overall: drop the row whose multiplier has the
+            # most negative sign (least squares multipliers of the working set).
+            rows = np.flatnonzero(active)
+            signs = np.where(upper[rows], 1.0, -1.0)
+            gradient = M.T @ (M @ z + r)
+            multipliers = np.linalg.lstsq((C[rows] * signs[:, None]).T, -gradient, rcond=None)[0]
+            worst = int(np.argmin(multipliers)) if rows.size else -1
+            if worst < 0 or multipliers[worst] >= 0:
+                return z, certificate, iteration
+            upper[rows[worst]] = lower[rows[worst]] = False
+            continue
+        Cd = C @ step
+        Cz = C @ z
+        free = ~(upper | lower)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            to_upper = np.where(free & (Cd > 1e-14), (u - Cz) / Cd, np.inf)
+            to_lower = np.where(free & (Cd < -1e-14), (l - Cz) / Cd, np.inf)
+        blocking_upper, blocking_lower = int(np.argmin(to_upper)), int(np.argmin(to_lower))
+        alpha = min(1.0, to_upper[blocking_upper], to_lower[blocking_lower])
+        z = z + max(alpha, 0.0) * step
+        if alpha < 1.0:
+            if to_upper[blocking_upper] <= to_lower[blocking_lower]:
+                upper[blocking_upper] = True
+            else:
+                lower[blocking_lower] = True
+    return z, certify(M, r, C, l, u, z), REFINE_ITERATIONS
+
+
 def _least_squares_on(M: np.ndarray, r: np.ndarray, E: np.ndarray, e: np.ndarray, z0: np.ndarray) -> np.ndarray:
-    """min ‖M z + r‖ s.t. E z = e, the minimiser nearest z0 (the solver's point, which meets
-    the rows outside the active set: the nearest exact solution is the one most likely to meet
-    them too), by null-space reduction."""
+    """min ‖M z + r‖ s.t. E z = e, the minimiser nearest z0 (a feasible point's nearest exact
+    solution is the one most likely to stay feasible), by null-space reduction."""
     d_e, N = least_squares_and_null_space(E, E @ z0 - e)
     w, _ = least_squares_and_null_space(M @ N, M @ (z0 + d_e) + r)
     return z0 + d_e + N @ w
