@@ -23,7 +23,8 @@ from wbc.analytic.pipeline import whole_body_control
 from wbc.hqp import HierarchicalQP, LevelReport, stack_level_name
 
 BACKENDS = ("hqp", "analytic")
-_BLAS = threadpoolctl.ThreadpoolController()
+_THREADS = threadpoolctl.ThreadpoolController()
+"""The BLAS and OpenMP pools of the loaded libraries (numpy, scipy, Pinocchio, ProxQP)."""
 
 
 @dataclass
@@ -64,7 +65,7 @@ class Controller:
         """The command at state (q, v) and time t (s); ``sensed`` maps compliant contacts to forces."""
         # Small dense algebra is fastest on one thread; BLAS's default threading made a 0.9 ms
         # tick 15 ms on a loaded 2-core machine and runs non-repeatable.
-        with _BLAS.limit(limits=1, user_api="blas"):
+        with _THREADS.limit(limits=1):
             return self._tick(q, v, sensed)
 
     def _tick(self, q: np.ndarray, v: np.ndarray, sensed: Mapping[str, np.ndarray] | None) -> Command:

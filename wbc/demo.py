@@ -108,6 +108,7 @@ def _run(
     if live:
         print(f"live view at {recorder.live()} (127.0.0.1 only)", flush=True)
     deviation, pushed, steps = 0.0, False, 0
+    feet = _FeetWatch(robot, sim)
     start = time.perf_counter()
     while sim.t < duration - 1e-9:
         if not pushed and sim.t >= push_time - 1e-9:
@@ -116,6 +117,7 @@ def _run(
         q, v = sim.state()
         tau = law(q, v, sim.t)
         deviation = max(deviation, float(np.linalg.norm(robot.com - com0)))
+        feet.observe()
         if recorder is not None and steps % frame_every == 0:
             recorder.add_frame(q)
         sim.step(tau)
@@ -129,6 +131,8 @@ def _run(
         "fell": bool(com0[2] - robot.com[2] > FELL_COM_DROP),
         "com_error_max_m": deviation,
         "com_error_final_m": float(np.linalg.norm(robot.com - com0)),
+        **feet.metrics(),
+        "posture_error_max_rad": float(np.abs(sim.state()[0][robot.nq - robot.k :] - q0[robot.nq - robot.k :]).max()),
         "simulated_s": sim.t,
         "real_time_factor": sim.t / wall,
     }
@@ -139,6 +143,50 @@ def _run(
             if live:
                 input("press Enter to close the live view")
     return result
+
+
+class _FeetWatch:
+    """The simulated soles: how far they slide, and where their centre of pressure lies.
+
+    A sole is *loaded* on a tick when the ground carries more than ``LOADED`` of the robot's
+    weight through it; its CoP (from MuJoCo's contact points and forces) is *inside* when it lies
+    at least ``COP_MARGIN`` within the sole's rectangle — on the edge the foot is tipping.
+    """
+
+    LOADED = 0.05
+    COP_MARGIN = 1e-3
+    SOLES = {"l_sole": "l_foot", "r_sole": "r_foot"}
+
+    def __init__(self, robot: robots.Robot, sim: Simulation):
+        self.robot, self.sim = robot, sim
+        self.start = {s: robot.frame_placement(s).translation.copy() for s in self.SOLES}
+        self.slide = 0.0
+        self.loaded = self.inside = 0
+        self.weight = robot.mass * 9.81
+
+    def observe(self) -> None:
+        from wbc.stacks import SOLE
+
+        points = self.sim.contacts()
+        for sole, body in self.SOLES.items():
+            placement = self.robot.frame_placement(sole)
+            shift = placement.translation - self.start[sole]
+            self.slide = max(self.slide, float(np.linalg.norm(shift[:2])))
+            mine = [c for c in points if c.body == body]
+            normal = sum(c.force_world[2] for c in mine)
+            if normal <= self.LOADED * self.weight:
+                continue
+            cop = sum(c.position * c.force_world[2] for c in mine) / normal
+            local = placement.rotation.T @ (cop - placement.translation)
+            self.loaded += 1
+            half = np.array(SOLE) / 2 - self.COP_MARGIN
+            self.inside += bool(np.all(np.abs(local[:2]) <= half))
+
+    def metrics(self) -> dict:
+        return {
+            "sole_slide_max_m": self.slide,
+            "cop_inside_fraction": self.inside / self.loaded if self.loaded else None,
+        }
 
 
 def _recorder(robot: robots.Robot, world: tuple, fps: float):

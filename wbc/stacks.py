@@ -17,9 +17,17 @@ SOLE = (0.25, 0.11)
 """The humanoid's sole, l_x × l_y in m (its foot collision box)."""
 
 
-def feet(*frames: str, mu: float = 0.8) -> list[Contact]:
-    """Plane contacts of the humanoid's soles (default: both)."""
-    return [Contact(f, "plane", mu=mu, size=SOLE) for f in frames or ("l_sole", "r_sole")]
+SUPPORT = 0.8
+"""Fraction of the sole the controller lets the CoP use. The simulated sole is a soft contact:
+with the CoP held at its very edge the foot starts to roll, then slides (measured, ``wbc demo
+stand --push 100 --json``: the full sole 0.186 m of slide and the CoP inside on 49 % of loaded
+ticks; 80 % of it: 0.046 m and 86 %)."""
+
+
+def feet(*frames: str, mu: float = 0.8, support: float = SUPPORT) -> list[Contact]:
+    """Plane contacts of the humanoid's soles (default: both), CoP within ``support`` of the sole."""
+    size = (SOLE[0] * support, SOLE[1] * support)
+    return [Contact(f, "plane", mu=mu, size=size) for f in frames or ("l_sole", "r_sole")]
 
 
 def humanoid_standing(robot: Robot, q0: np.ndarray, limits: bool = True) -> Stack:

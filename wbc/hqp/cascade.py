@@ -49,6 +49,8 @@ ACTIVE_TOLERANCE = 1e-7
 TIKHONOV = 1e-6
 """Regularisation of a stage's unit-scaled Hessian for the QP solver (see ``_regularised_objective``)."""
 FORCE_SCALE = 0.0
+REFINE_FROM = 1e-5
+"""A solver point breaking no row by more than this is refined by active-set iterations."""
 ACCEPTABLE = 1e-8
 """An uncertified stage's point is still taken (status ``suboptimal``) if it breaks no row by more."""
 HARD_TOLERANCE = 1e-7
@@ -211,7 +213,7 @@ class HierarchicalQP:
             result = self.qp.solve(index, H, g, C, l, u) if solver == self.qp.name else solve_daqp(H, g, C, l, u)
             z, certificate = polish(M_qp, r_qp, C, l, u, result.z, guesses(C, l, u, result.z, result.dual))
             words = result.status
-            if not certificate.ok and certificate.violation <= ACCEPTABLE:
+            if not certificate.ok and certificate.violation <= REFINE_FROM:
                 z, certificate, iterations = refine(M_qp, r_qp, C, l, u, z)
                 words += f", refined in {iterations} active-set iterations"
             tried.append(f"{words}: KKT violation {certificate.violation:.1e}, stationarity {certificate.stationarity:.1e}")

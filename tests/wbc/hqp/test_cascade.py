@@ -14,6 +14,7 @@ from tasks.stack import Stack
 from wbc import bench_peers
 from wbc.compare import CASES
 from wbc.controller import Controller
+from wbc.hqp import certificate
 from wbc.hqp import qp as qp_module
 from wbc.hqp.qp import QPResult
 
@@ -27,6 +28,10 @@ def binding():
 
 def _failing(self, stage, H, g, C, l, u):
     return QPResult(np.zeros(H.shape[0]), None, False, "forced failure")
+
+
+def _no_refinement(M, r, C, l, u, z):
+    return z, certificate.certify(M, r, C, l, u, z), 0
 
 
 def test_binding_task_levels_are_certified(binding):
@@ -50,13 +55,25 @@ def test_proxqp_alone_certifies_every_stage_of_the_swaying_trajectory(load_robot
         command = controller.tick(q, v, t=i * 1e-3)
         assert all(level.optimal for level in command.levels) and command.warning == "", i
     counts = controller.hqp.counts
-    assert counts["qp"] > 100 and counts["certified"] == counts["qp"] and counts["fallback"] == 0
+    assert counts["qp"] + counts["warm"] > 100 and counts["certified"] == counts["qp"] and counts["fallback"] == 0
+
+
+def test_a_level_proxqp_fails_is_refined_from_where_it_stands(binding, monkeypatch):
+    """ProxQP returns nothing: the primal active-set refinement still reaches a certified optimum."""
+    case, (q, v) = binding
+    reference = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
+    monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
+    command = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
+    assert all(level.optimal for level in command.levels[:3])
+    assert any("forced failure, refined" in level.detail for level in command.levels)
+    np.testing.assert_allclose(command.qdd, reference.qdd, atol=1e-6 * np.abs(reference.qdd).max())
 
 
 def test_a_level_proxqp_fails_is_solved_by_daqp_and_says_so(binding, monkeypatch):
     case, (q, v) = binding
     reference = Controller(case.robot, copy.deepcopy(case.stack), solver="daqp").tick(q, v)
     monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
+    monkeypatch.setattr("wbc.hqp.cascade.refine", _no_refinement)
     controller = Controller(case.robot, copy.deepcopy(case.stack))
     command = controller.tick(q, v)
     assert "solved:daqp" in [level.status for level in command.levels]
@@ -68,6 +85,7 @@ def test_a_level_proxqp_fails_is_solved_by_daqp_and_says_so(binding, monkeypatch
 def test_a_level_no_solver_solves_is_named_with_what_was_done(binding, monkeypatch):
     case, (q, v) = binding
     monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
+    monkeypatch.setattr("wbc.hqp.cascade.refine", _no_refinement)
     monkeypatch.setattr("wbc.hqp.cascade.solve_daqp", lambda H, g, C, l, u: _failing(None, 0, H, g, C, l, u))
     command = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
     statuses = [level.status for level in command.levels]
