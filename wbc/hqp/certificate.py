@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from wbc.hqp.linalg import least_squares_and_null_space
+from wbc.hqp.linalg import least_squares, least_squares_and_null_space
 
 FEASIBILITY = 1e-10
 """Largest bound violation (normalised rows) of a certified point."""
@@ -159,5 +159,5 @@ def _least_squares_on(M: np.ndarray, r: np.ndarray, E: np.ndarray, e: np.ndarray
     """min ‖M z + r‖ s.t. E z = e, the minimiser nearest z0 (a feasible point's nearest exact
     solution is the one most likely to stay feasible), by null-space reduction."""
     d_e, N = least_squares_and_null_space(E, E @ z0 - e)
-    w, _ = least_squares_and_null_space(M @ N, M @ (z0 + d_e) + r)
+    w = least_squares(M @ N, M @ (z0 + d_e) + r)
     return z0 + d_e + N @ w

@@ -4,7 +4,7 @@ that the two back-ends' agreement in ``wbc compare`` is a real check)."""
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
+from scipy.linalg import lapack
 
 RANK_TOLERANCE = 1e-9
 """Singular values below this fraction of the largest (or of 1) count as zero."""
@@ -14,28 +14,77 @@ def least_squares_and_null_space(M: np.ndarray, r: np.ndarray, tol: float = RANK
     """The least-norm z minimising ‖M z + r‖ and an orthonormal basis of the null space of M.
 
     A complete QR of Mᵀ when M (m, n) is wide and of full row rank (the usual case, several
-    times cheaper than an SVD); the SVD otherwise.
+    times cheaper than an SVD); the SVD otherwise. LAPACK is called directly: on these small
+    matrices numpy's wrappers cost several times the factorisation itself.
     """
     m, n = M.shape
     if m == 0:
         return np.zeros(n), np.eye(n)
     if m <= n:
-        Q, R = np.linalg.qr(M.T, mode="complete")
+        Q, R = _complete_qr(M.T)
         diagonal = np.abs(np.diag(R))
         if diagonal.min() > tol * max(1.0, np.abs(R).max()):
-            z = -Q[:, :m] @ scipy.linalg.solve_triangular(R[:m], r, trans="T")
-            return z, Q[:, m:]
-    U, sv, Vt = np.linalg.svd(M, full_matrices=True)
+            y, _ = lapack.dtrtrs(R, r, lower=0, trans=1)
+            return -Q[:, :m] @ y, Q[:, m:]
+    else:
+        z = _full_column_rank_least_squares(M, r, tol)
+        if z is not None:
+            return z, np.zeros((n, 0))
+    U, sv, Vt = _full_svd(M)
     rank = int(np.sum(sv > tol * max(1.0, sv[0]))) if sv.size else 0
     z = -Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
     return z, Vt[rank:].T
+
+
+def least_squares(M: np.ndarray, r: np.ndarray, tol: float = RANK_TOLERANCE) -> np.ndarray:
+    """The least-norm z minimising ‖M z + r‖ (no null space: an economic factorisation)."""
+    m, n = M.shape
+    if m == 0 or n == 0:
+        return np.zeros(n)
+    if m >= n:
+        z = _full_column_rank_least_squares(M, r, tol)
+        if z is not None:
+            return z
+        U, sv, Vt = _full_svd(M)
+        rank = int(np.sum(sv > tol * max(1.0, sv[0]))) if sv.size else 0
+        return -Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
+    return least_squares_and_null_space(M, r, tol)[0]
+
+
+def _full_column_rank_least_squares(M: np.ndarray, r: np.ndarray, tol: float) -> np.ndarray | None:
+    """argmin ‖M z + r‖ for a tall M of full column rank by economic QR; None if M is not."""
+    n = M.shape[1]
+    qr, tau, _, _ = lapack.dgeqrf(M)
+    R = np.triu(qr[:n, :n])
+    if np.abs(np.diag(R)).min() <= tol * max(1.0, np.abs(R).max()):
+        return None
+    Qt_r, _, _ = lapack.dormqr("L", "T", qr, tau, r.reshape(-1, 1).copy(), max(1, n))
+    y, _ = lapack.dtrtrs(R, Qt_r[:n, 0], lower=0)
+    return -y
+
+
+def _complete_qr(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Q (n, n) and R (m, m) of A (n, m), n ≥ m, by LAPACK's geqrf and orgqr."""
+    n, m = A.shape
+    qr, tau, _, _ = lapack.dgeqrf(A)
+    full = np.zeros((n, n), order="F")
+    full[:, :m] = qr
+    Q, _, _ = lapack.dorgqr(full, tau)
+    return Q, np.triu(qr[:m, :m])
+
+
+def _full_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    U, sv, Vt, info = lapack.dgesdd(M, full_matrices=1)
+    if info != 0:  # gesdd did not converge: the slower, always-converging gesvd
+        U, sv, Vt, _ = lapack.dgesvd(M, full_matrices=1)
+    return U, sv, Vt
 
 
 def null_space(M: np.ndarray, n: int, tol: float = RANK_TOLERANCE) -> np.ndarray:
     """Orthonormal basis (n, n − rank) of the null space of M (m, n), by SVD."""
     if M.shape[0] == 0:
         return np.eye(n)
-    _, sv, Vt = np.linalg.svd(M)
+    _, sv, Vt = _full_svd(M)
     rank = int(np.sum(sv > tol * max(1.0, sv[0]))) if sv.size else 0
     return Vt[rank:].T
 
