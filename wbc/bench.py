@@ -7,6 +7,7 @@ import platform
 import time
 
 import numpy as np
+import pinocchio as pin
 
 import robots
 from wbc import stacks
@@ -91,15 +92,23 @@ def bench_controller(ticks: int = 300, backends: tuple[str, ...] = ("hqp", "anal
         states = _record_states(robot, stack, q0, ticks, world)
         controllers = {b: Controller(robot, copy.deepcopy(stack), backend=b) for b in backends}
         samples = {b: {phase: [] for phase in PHASES} for b in backends}
+        floor = []
+        data = robot.model.createData()
         for q, v in states:
             for backend, controller in controllers.items():
                 timings = controller.tick(q, v).timings
                 for phase in PHASES:
                     samples[backend][phase].append(timings[phase])
+            start = time.perf_counter()
+            pin.computeAllTerms(robot.model, data, q, v)
+            floor.append(time.perf_counter() - start)
         result["cases"][name] = {
             "nv": robot.nv,
             "levels": len(stack.levels),
             "contacts": len(stack.contacts),
+            # The rigid-body quantities alone, by Pinocchio's own computeAllTerms: no Python
+            # wrapper of ours can go below it.
+            "pinocchio_floor": _stats(floor),
             **{b: {phase: _stats(s) for phase, s in samples[b].items()} for b in backends},
         }
     result["machine"] = {"python": platform.python_version(), "processor": platform.machine()}

@@ -26,7 +26,7 @@ import platform
 import subprocess
 import sys
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -129,11 +129,15 @@ def make_job(problem: dict, states: Sequence[tuple[np.ndarray, np.ndarray]], pee
 
 
 def our_ticks(
-    robot: Robot, q0: np.ndarray, states: Sequence[tuple[np.ndarray, np.ndarray]], counts: Counter | None = None
+    robot: Robot,
+    q0: np.ndarray,
+    states: Sequence[tuple[np.ndarray, np.ndarray]],
+    counts: Counter | None = None,
+    solver: str = "proxqp",
 ) -> list[Command]:
-    """Our HQP controller, freshly built on :func:`make_stack`, ticked through ``states`` in order;
-    its stage tallies (QPs, certified, DAQP fallbacks, uncertified) are added to ``counts``."""
-    controller = Controller(robot, make_stack(robot, q0), backend="hqp")
+    """Our HQP controller with ``solver``, freshly built on :func:`make_stack`, ticked through
+    ``states`` in order; its stage tallies are added to ``counts``."""
+    controller = Controller(robot, make_stack(robot, q0), backend="hqp", solver=solver)
     commands = [controller.tick(q, v, t=i * 1e-3) for i, (q, v) in enumerate(states)]
     if counts is not None:
         counts.update(controller.hqp.counts)
@@ -235,9 +239,10 @@ def interleaved(contestants: Sequence[str], rounds: int) -> list[str]:
 
 
 def stats_ms(samples_s: Sequence[float]) -> dict[str, float]:
-    """Median, 90th percentile (ms) and count of per-tick times given in s."""
+    """Median, 90th and 99th percentiles (ms) and count of per-tick times given in s."""
     ms = np.asarray(samples_s, dtype=float) * 1e3
-    return {"median_ms": float(np.median(ms)), "p90_ms": float(np.percentile(ms, 90)), "n": int(ms.size)}
+    p90, p99 = np.percentile(ms, [90, 99])
+    return {"median_ms": float(np.median(ms)), "p90_ms": float(p90), "p99_ms": float(p99), "n": int(ms.size)}
 
 
 def summarise(rounds_s: dict[str, list[list[float]]], reference: str = "ours", warmup: int = WARMUP_TICKS) -> dict:
@@ -266,37 +271,39 @@ def summarise(rounds_s: dict[str, list[list[float]]], reference: str = "ours", w
             "per_round": per_round,
             "pooled_median": ours["median_ms"] / s["median_ms"],
             "p90": ours["p90_ms"] / s["p90_ms"],
+            "p99": ours["p99_ms"] / s["p99_ms"],
         }
     return {"stats": stats, "ratios": ratios}
 
 
 def run_peers(
     states: Sequence[tuple[np.ndarray, np.ndarray]],
-    ours: Callable[[Sequence[tuple[np.ndarray, np.ndarray]]], Sequence[float]],
+    ours: Mapping[str, Callable[[Sequence[tuple[np.ndarray, np.ndarray]]], Sequence[float]]],
     peers: Sequence[str] = PEERS,
     rounds: int = 5,
     *,
     problem: dict | None = None,
     python: Path | str | None = None,
 ) -> dict:
-    """Time ``ours`` and each peer on ``states``, interleaved over ``rounds`` rounds.
+    """Time each of ``ours`` and each peer on ``states``, interleaved over ``rounds`` rounds.
 
-    ``ours(states)`` runs our controller and returns its per-tick times (s); ``problem`` is the
-    peers' job without states (default: :func:`default_problem`); ``python`` runs ``run_peer.py`` (default: the
-    peer venv, created on first use). Returns :func:`summarise`'s statistics and ratios, the run
-    order, each peer's library facts and timing split (its update and solve separately, ms), and
-    each peer's joint accelerations at the first tick (rad/s² or m/s²).
+    ``ours`` maps a name (a solver option) to a function that runs our controller on the states
+    and returns its per-tick times (s); ``problem`` is the peers' job without states (default:
+    :func:`default_problem`); ``python`` runs ``run_peer.py`` (default: the peer venv, created on
+    first use). Returns every contestant's statistics, the ratios of each of ours to each peer
+    (:func:`summarise`), the run order, each peer's library facts and timing split (its update
+    and solve separately, ms), and each peer's joint accelerations at the first tick.
     """
     problem = problem or default_problem()
     python = python or ensure_peer_venv()
     jobs = {peer: make_job(problem, states, peer) for peer in peers}
-    order = interleaved(["ours", *peers], rounds)
-    times: dict[str, list[list[float]]] = {name: [] for name in ["ours", *peers]}
+    order = interleaved([*ours, *peers], rounds)
+    times: dict[str, list[list[float]]] = {name: [] for name in [*ours, *peers]}
     parts: dict[str, dict[str, list[float]]] = {peer: {"update": [], "solve": []} for peer in peers}
     facts: dict[str, dict] = {}
     for name in order:
-        if name == "ours":
-            times["ours"].append([float(t) for t in ours(states)])
+        if name in ours:
+            times[name].append([float(t) for t in ours[name](states)])
             continue
         result = run_peer(python, jobs[name])
         times[name].append([u + s for u, s in zip(result["update_s"], result["solve_s"])])
@@ -305,7 +312,11 @@ def run_peers(
         facts[name] = {key: result[key] for key in ("library", "version", "pinocchio", "solver", "n_variables", "split")}
         facts[name]["failed_ticks"] = len(result["failed"])
         facts[name]["first_tick_qdd"] = result["qdd"][0]
-    summary = summarise(times)
+    stats, ratios = {}, {}
+    for name in ours:
+        summary = summarise({name: times[name], **{peer: times[peer] for peer in peers}}, reference=name)
+        stats.update(summary["stats"])
+        ratios[name] = summary["ratios"]
     for peer in peers:
         facts[peer]["update"] = stats_ms(parts[peer]["update"])
         facts[peer]["solve"] = stats_ms(parts[peer]["solve"])
@@ -314,8 +325,8 @@ def run_peers(
         "ticks": len(states),
         "warmup_ticks_excluded": WARMUP_TICKS,
         "order": order,
-        "time": summary["stats"],
-        "ratio_ours_over_peer": summary["ratios"],
+        "time": stats,
+        "ratio_ours_over_peer": ratios,
         "peers": facts,
     }
 
@@ -359,19 +370,25 @@ def first_tick_agreement(
     return report
 
 
-def peer_report(rounds: int = 5, python: Path | str | None = None) -> dict:
+def peer_report(rounds: int = 5, python: Path | str | None = None, solvers: Sequence[str] = ("proxqp", "daqp")) -> dict:
     """The whole peer comparison with defaults (humanoid, 0.5 s of swaying states), JSON-ready.
 
-    ``python`` runs the peers (default: the peer venv, created on first use).
+    ``python`` runs the peers (default: the peer venv, created on first use); each of our QP
+    ``solvers`` is timed as a contestant of its own, and its stage tallies are reported (how many
+    stages needed a QP, were solved from the previous tick's active set, were certified, fell
+    back to DAQP, stayed uncertified).
     """
     robot = robots.load("humanoid")
     q0 = robot.configuration("stand")
     states = swaying_states(robot, q0)
     problem = peer_problem(robot, make_stack(robot, q0))
-    counts: Counter = Counter()
-    result = run_peers(
-        states, lambda s: [c.timings["total"] for c in our_ticks(robot, q0, s, counts)], rounds=rounds, problem=problem, python=python
-    )
+    counts: dict[str, Counter] = {solver: Counter() for solver in solvers}
+
+    def timed(solver: str) -> Callable[[Sequence[tuple[np.ndarray, np.ndarray]]], list[float]]:
+        return lambda s: [c.timings["total"] for c in our_ticks(robot, q0, s, counts[solver], solver)]
+
+    ours = {f"ours:{solver}": timed(solver) for solver in solvers}
+    result = run_peers(states, ours, rounds=rounds, problem=problem, python=python)
     first = {"ours": our_ticks(robot, q0, states[:1])[0].qdd}
     first.update({peer: facts["first_tick_qdd"] for peer, facts in result["peers"].items()})
     return {
@@ -386,7 +403,10 @@ def peer_report(rounds: int = 5, python: Path | str | None = None) -> dict:
             "(MuJoCo, ground); every controller's targets stay at the standing pose",
         },
         **result,
-        "our_qp_stages": {key: counts[key] for key in ("qp", "certified", "fallback", "uncertified")},
+        "our_qp_stages": {
+            f"ours:{solver}": {key: c[key] for key in ("qp", "warm", "certified", "fallback", "uncertified")}
+            for solver, c in counts.items()
+        },
         "first_tick": first_tick_agreement(robot, make_stack(robot, q0), states[0], first),
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
     }

@@ -149,13 +149,16 @@ class HierarchicalQP:
                 self._null = null_space(Jx @ Z, Z.shape[1])  # Λ may be singular: hold all of J
             self._hold()
             reports.append(LevelReport(name, residual, stage.status, time.perf_counter() - start, stage.detail))
-        for name, (M, r) in (
-            ("regularisation:acceleration-energy", _energy_objective(p)),
-            ("regularisation:torque", (p.torque_map * d, p.torque_offset)),
+        for name, objective in (
+            ("regularisation:acceleration-energy", lambda: _energy_objective(p)),
+            ("regularisation:torque", lambda: (p.torque_map * d, p.torque_offset)),
         ):
             start = time.perf_counter()
-            stage = self._stage(len(reports), name, M, r)
-            self._hold()
+            if name.endswith("energy") and np.abs(self._Z[:nv]).max(initial=0.0) < NEGLIGIBLE:
+                stage = _Stage("no freedom left")  # q̈ is fixed already: A's factorisation is not needed
+            else:
+                stage = self._stage(len(reports), name, *objective())
+                self._hold()
             reports.append(LevelReport(name, float("nan"), stage.status, time.perf_counter() - start, stage.detail))
         x = self._x * d
         broken = hard.violations(x, HARD_TOLERANCE)
@@ -277,9 +280,12 @@ class HierarchicalQP:
         C, l, u = self._C, self._l, self._u
         Cx = C @ x
         Cz = C @ Z
-        norms = np.linalg.norm(Cz, axis=1)
+        norms = np.sqrt(np.einsum("ij,ij->i", Cz, Cz))
         movable = norms > 1e-9
-        fixed_ok = bool(np.all((Cx[~movable] <= u[~movable] + HARD_TOLERANCE) & (Cx[~movable] >= l[~movable] - HARD_TOLERANCE)))
+        fixed = ~movable
+        fixed_ok = not fixed.any() or bool(
+            np.all((Cx[fixed] <= u[fixed] + HARD_TOLERANCE) & (Cx[fixed] >= l[fixed] - HARD_TOLERANCE))
+        )
         scale = 1.0 / norms[movable]
         lower, upper = l[movable] - Cx[movable], u[movable] - Cx[movable]
         if not self._first:

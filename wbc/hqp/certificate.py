@@ -18,6 +18,7 @@ usually done in zero or one iteration from a good guess.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,18 +60,19 @@ def certify(M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.nd
     """The KKT residuals of z for min ½‖M z + r‖² s.t. l ≤ C z ≤ u."""
     residual = M @ z + r
     Cz = C @ z
-    violation = float(max(np.max(Cz - u, initial=0.0), np.max(l - Cz, initial=0.0)))
-    remaining = float(np.linalg.norm(residual))
-    if remaining <= RESIDUAL_FLOOR * (1.0 + float(np.linalg.norm(r))):
+    above, below = Cz - u, l - Cz
+    violation = max(float(above.max()), float(below.max()), 0.0) if Cz.size else 0.0
+    remaining = math.sqrt(residual @ residual)
+    if remaining <= RESIDUAL_FLOOR * (1.0 + math.sqrt(r @ r)):
         return Certificate(violation, 0.0)  # the level is met: nothing is left to remove
     gradient = M.T @ residual
-    upper, lower = u - Cz <= CERTIFIED_SLACK, Cz - l <= CERTIFIED_SLACK
-    G = np.hstack([C[upper].T, -C[lower].T])
+    upper, lower = above >= -CERTIFIED_SLACK, below >= -CERTIFIED_SLACK
+    G = np.concatenate([C[upper], -C[lower]]).T
     if G.shape[1]:
         _, unbalanced = scipy.optimize.nnls(G, -gradient, maxiter=50 * G.shape[1])
     else:
-        unbalanced = float(np.linalg.norm(gradient))
-    return Certificate(violation, float(unbalanced) / (float(np.linalg.norm(M)) * remaining))
+        unbalanced = math.sqrt(gradient @ gradient)
+    return Certificate(violation, float(unbalanced) / (math.sqrt(float(np.einsum("ij,ij->", M, M))) * remaining))
 
 
 def guesses(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, dual: np.ndarray | None) -> list[ActiveSet]:

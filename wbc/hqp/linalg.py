@@ -30,10 +30,26 @@ def least_squares_and_null_space(M: np.ndarray, r: np.ndarray, tol: float = RANK
         z = _full_column_rank_least_squares(M, r, tol)
         if z is not None:
             return z, np.zeros((n, 0))
-    U, sv, Vt = _full_svd(M)
-    rank = int(np.sum(sv > tol * max(1.0, sv[0]))) if sv.size else 0
-    z = -Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
-    return z, Vt[rank:].T
+    return _rank_revealing(M, r, tol)
+
+
+def _rank_revealing(M: np.ndarray, r: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """least_squares_and_null_space for a rank-deficient M, by a column-pivoted QR of Mᵀ:
+    Mᵀ[:, p] = Q R, rank ρ from R's diagonal, range(Mᵀ) = span Q[:, :ρ], null(M) = Q[:, ρ:],
+    and z = Q[:, :ρ] y with y the least-squares solution of R[:ρ]ᵀ y = −r[p]."""
+    m, n = M.shape
+    qr, jpvt, tau, _, _ = lapack.dgeqp3(np.asfortranarray(M.T))
+    k = min(m, n)
+    diagonal = np.abs(np.diag(qr[:k, :k]))
+    rank = int(np.sum(diagonal > tol * max(1.0, diagonal[0]))) if k else 0
+    full = np.zeros((n, n), order="F")
+    full[:, :k] = qr[:, :k]
+    Q, _, _ = lapack.dorgqr(full, tau)
+    if rank == 0:
+        return np.zeros(n), Q
+    R = np.triu(qr[:rank, :])  # (ρ, m): columns in pivot order
+    y = least_squares(R.T, r[jpvt - 1], tol)
+    return Q[:, :rank] @ y, Q[:, rank:]
 
 
 def least_squares(M: np.ndarray, r: np.ndarray, tol: float = RANK_TOLERANCE) -> np.ndarray:
