@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import copy
+import json
+import os
 import platform
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -15,6 +19,10 @@ from wbc.controller import Controller
 from wbc.sim import Simulation, scene
 from wbc.sim.joint_hold import JointHold
 
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+"""The environment variables that set the BLAS and OpenMP thread counts."""
+WARMUP = 20
+"""Ticks of each run left out of the statistics (imports, first allocations)."""
 PHASES = ("update", "rows", "solve", "total")
 """The phases of one control tick that ``Controller.tick`` times."""
 
@@ -113,3 +121,45 @@ def bench_controller(ticks: int = 300, backends: tuple[str, ...] = ("hqp", "anal
         }
     result["machine"] = {"python": platform.python_version(), "processor": platform.machine()}
     return result
+
+
+def tick_times(ticks: int = 300, solver: str = "proxqp") -> list[float]:
+    """Per-tick wall times (s) of our HQP on the first ``ticks`` states of the swaying trajectory
+    of ``wbc.bench_peers`` (recorded in MuJoCo first, then timed)."""
+    from wbc import bench_peers
+
+    robot = robots.load("humanoid")
+    q0 = robot.configuration("stand")
+    states = bench_peers.swaying_states(robot, q0, duration=ticks * 1e-3)
+    return [c.timings["total"] for c in bench_peers.our_ticks(robot, q0, states, solver=solver)]
+
+
+def bench_threads(ticks: int = 300, rounds: int = 3) -> dict:
+    """The tick under the environment's default threading while another process keeps a core
+    busy, against the same run with ``OMP_NUM_THREADS=1``; each in a fresh interpreter,
+    interleaved over ``rounds``. The tick limits its thread pools itself, so the ratio of the
+    medians should stay near 1 (BLAS's default threading once made a 0.9 ms tick 15 ms)."""
+    code = f"import json; from wbc.bench import tick_times; print(json.dumps(tick_times({int(ticks)})))"
+    load = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        samples: dict[str, list[float]] = {"default": [], "single": []}
+        for _ in range(rounds):
+            for mode in samples:
+                env = {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
+                if mode == "single":
+                    env.update(dict.fromkeys(THREAD_VARIABLES, "1"))
+                out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+                samples[mode] += json.loads(out.stdout)[WARMUP:]
+    finally:
+        load.kill()
+        load.wait()
+    stats = {mode: _stats(s) for mode, s in samples.items()}
+    return {
+        "benchmark": "threads",
+        "ticks": ticks,
+        "rounds": rounds,
+        "load": "one busy process on another core",
+        "tick": stats,
+        "ratio_default_over_single": stats["default"]["median_ms"] / stats["single"]["median_ms"],
+        "cpus": os.cpu_count(),
+    }

@@ -19,6 +19,8 @@ from wbc.sim import Simulation, scene
 from wbc.sim.joint_hold import JointHold
 from wbc.stacks import humanoid_standing
 
+NOSLIP_ITERATIONS = 10
+"""The ground's friction without creep (see ``wbc.sim.Simulation``)."""
 FELL_COM_DROP = 0.25
 """A CoM more than this far (m) below its start counts as a fall."""
 
@@ -100,7 +102,7 @@ def _run(
     if not (duration > 0 and push_duration > 0 and fps > 0 and np.isfinite(push_force)):
         raise ValueError("duration, push_duration and fps must be > 0 and push_force finite")
     world = scene("ground")
-    sim = Simulation(robot, world, q0=q0)
+    sim = Simulation(robot, world, q0=q0, noslip_iterations=NOSLIP_ITERATIONS)
     robot.update(q0, np.zeros(robot.nv))
     com0 = robot.com.copy()
     frame_every = max(1, round(1.0 / (fps * sim.control_period)))

@@ -15,12 +15,14 @@ contact-consistent motion under zero torque (5.34–5.37), then, with q̈ fixed,
 Solved by null-space reduction: after each level, x = x̂ + Z z with Z a basis of the null space of
 level 0's equalities and of every level's optimal value (a convex least-squares level's optimal
 set is exactly its feasible points with the optimal J_i q̈, however many inequalities bind), so
-the levels above hold exactly by construction. A level's unconstrained least-squares step is
-tried first; if it breaks an inequality, the QP solver finds the active set, and the stage is
-then solved exactly on that set and certified by its KKT conditions (``wbc.hqp.certificate``).
-A level reports ``solved`` only with such a certificate; otherwise DAQP is tried and, failing
-that, the level says what it is (``suboptimal``, ``failed``) and ``Command.warning`` says which
-level, by how much and what was done. After the last stage every hard row is checked at the
+the levels above hold exactly by construction. Forces are scaled by the robot's mass (accelerations
+of the whole body), so that every variable has one scale. A level's unconstrained least-squares
+step is tried first; if it breaks an inequality, the stage is solved exactly on a guessed active
+set and certified by its KKT conditions (``wbc.hqp.certificate``): the active set this stage had
+at the previous tick (in a closed loop it rarely changes), then the chosen QP solver's, refined
+by primal active-set iterations. A level reports ``solved`` only with such a certificate;
+otherwise DAQP is tried and, failing that, the level says what it is (``suboptimal``,
+``failed``) and ``Command.warning`` says which level, by how much and what was done. After the last stage every hard row is checked at the
 command, and any row broken by more than ``HARD_TOLERANCE`` is named in the warning.
 """
 
@@ -35,7 +37,7 @@ import numpy as np
 from tasks.stack import Stack
 from wbc.formulation import TickProblem
 from wbc.hqp.certificate import CERTIFIED_SLACK, FEASIBILITY, Certificate, guesses, polish, refine
-from wbc.hqp.constraints import HardConstraints, hard_constraints
+from wbc.hqp.constraints import hard_constraints
 from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
 from wbc.hqp.qp import QPSolver, solve_daqp
 
@@ -48,7 +50,6 @@ ACTIVE_TOLERANCE = 1e-7
 """An inequality whose slack is below this (normalised units) is reported active."""
 TIKHONOV = 1e-6
 """Regularisation of a stage's unit-scaled Hessian for the QP solver (see ``_regularised_objective``)."""
-FORCE_SCALE = 0.0
 REFINE_FROM = 1e-5
 """A solver point breaking no row by more than this is refined by active-set iterations."""
 ACCEPTABLE = 1e-8
@@ -124,7 +125,7 @@ class HierarchicalQP:
         nv, nf = p.nv, p.nf
         hard = hard_constraints(p, stack)
         # Forces as accelerations of the whole mass: the variables x̃ = x / d share one scale.
-        d = np.concatenate([np.ones(nv), np.full(nf, FORCE_SCALE or p.robot.mass)])
+        d = np.concatenate([np.ones(nv), np.full(nf, p.robot.mass)])
         scaled = hard.scaled(d)
         self._x, self._Z = least_squares_and_null_space(scaled.A, -scaled.b)
         self._C, self._l, self._u = scaled.C, scaled.l, scaled.u

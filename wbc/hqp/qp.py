@@ -21,9 +21,6 @@ PROXQP_EPS = 1e-6
 PROXQP_MAX_ITER = 50
 """ProxQP's outer and inner iteration caps. Its iterate at the cap is still polished and
 certified (its active set is usually right long before its tolerance is met)."""
-DAQP_PROXIMAL = 0.0
-"""DAQP's proximal weight for a stage's semidefinite Hessian (DAQP needs a positive definite one
-otherwise); the bias it leaves is removed by the exact recomputation on the active set."""
 
 
 @dataclass
@@ -88,8 +85,8 @@ class QPSolver:
 
 
 def solve_daqp(H, g, C, l, u) -> QPResult:
-    """DAQP (dual active set) with proximal iterations for a semidefinite H."""
-    x, _, exitflag, info = daqp.solve(H, g, C, u, l, np.zeros(len(u), dtype=np.intc), eps_prox=DAQP_PROXIMAL)
+    """DAQP (dual active set); H must be positive definite (the stage regularises it)."""
+    x, _, exitflag, info = daqp.solve(H, g, C, u, l, np.zeros(len(u), dtype=np.intc), eps_prox=0.0)
     ok = exitflag == 1 and bool(np.all(np.isfinite(x)))
     return QPResult(np.asarray(x) if ok else np.zeros(H.shape[0]), np.asarray(info["lam"]) if ok else None, ok, f"daqp:exitflag {exitflag}")
 
@@ -98,7 +95,7 @@ def _solve_qpsolvers(solver: str, H, g, C, l, u) -> QPResult:
     finite_u, finite_l = np.isfinite(u), np.isfinite(l)
     G = np.vstack([C[finite_u], -C[finite_l]])
     h = np.concatenate([u[finite_u], -l[finite_l]])
-    z = qpsolvers.solve_qp(H + 1e-12 * np.eye(H.shape[0]), g, G, h, solver=solver)
+    z = qpsolvers.solve_qp(H, g, G, h, solver=solver)
     if z is None or not np.all(np.isfinite(z)):
         return QPResult(np.zeros(H.shape[0]), None, False, f"{solver}: no solution")
     return QPResult(np.asarray(z), None, True, f"{solver}: solved")

@@ -83,7 +83,14 @@ class Push:
 
 
 class Simulation:
-    """A robot in a scene, simulated by MuJoCo, read and driven in Pinocchio's conventions."""
+    """A robot in a scene, simulated by MuJoCo, read and driven in Pinocchio's conventions.
+
+    ``noslip_iterations`` > 0 runs MuJoCo's noslip post-solver each step: its soft friction
+    otherwise lets a loaded contact creep under any tangential force, which a dry high-friction
+    floor does not (measured, 10 s of quiet standing under the HQP: the soles crept 3.1 mm and the
+    posture 0.036 rad without it, 0.1 mm and 0.0035 rad with 10 iterations; a step costs ~2.5×).
+    It also redistributes the forces of compliant contacts, so the force experiments keep it off.
+    """
 
     def __init__(
         self,
@@ -98,6 +105,7 @@ class Simulation:
         seed: int = 0,
         q0: np.ndarray | None = None,
         v0: np.ndarray | None = None,
+        noslip_iterations: int = 0,
     ):
         if not (np.isfinite(timestep) and timestep > 0):
             raise ValueError(f"timestep must be a positive number of seconds, got {timestep}")
@@ -108,6 +116,9 @@ class Simulation:
         self.scene = tuple(scene)
         self.timestep, self.control_period, self.dead_time = timestep, control_period, dead_time
         self.joint_friction = joint_friction
+        if not (isinstance(noslip_iterations, int) and noslip_iterations >= 0):
+            raise ValueError(f"noslip_iterations must be an integer ≥ 0, got {noslip_iterations!r}")
+        self.noslip_iterations = noslip_iterations
         self.sensor_noise = sensor_noise or SensorNoise()
         self._rng = np.random.default_rng(seed)
         self.model = self._build_model()
@@ -124,6 +135,7 @@ class Simulation:
         spec = mujoco.MjSpec.from_string(self.robot.xml)
         spec.option.timestep = self.timestep
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        spec.option.noslip_iterations = self.noslip_iterations
         if not self.joint_friction:
             for joint in spec.joints:
                 joint.frictionloss = 0.0

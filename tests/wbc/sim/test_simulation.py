@@ -157,3 +157,11 @@ def test_scene_objects_validate_their_parameters():
         delta_spring((0, 0), 0.3, 20_000.0)
     with pytest.raises(KeyError, match="unknown scene 'moon'"):
         scene("moon")
+
+
+def test_noslip_iterations_are_set_and_checked(load_robot):
+    robot = load_robot("humanoid")
+    assert Simulation(robot, noslip_iterations=10).model.opt.noslip_iterations == 10
+    assert Simulation(robot).model.opt.noslip_iterations == 0
+    with pytest.raises(ValueError, match="noslip_iterations must be an integer ≥ 0"):
+        Simulation(robot, noslip_iterations=-1)
