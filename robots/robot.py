@@ -108,6 +108,8 @@ class Robot:
         self._jacobians: dict[int, np.ndarray] = {}
         self._drifts: dict[int, np.ndarray] = {}
         self._A_inv: np.ndarray | None = None
+        self._centroidal_data = self.model.createData()
+        self._centroidal_cache: tuple[np.ndarray, np.ndarray] | None = None
 
     def _unique_frame_ids(self) -> dict[str, int]:
         """Frame name → index; a name shared by two frames (say a body and a site) is an error."""
@@ -204,6 +206,7 @@ class Robot:
         self._jacobians.clear()
         self._drifts.clear()
         self._A_inv = None
+        self._centroidal_cache = None
         self._updated = True
 
     def _require_update(self) -> None:
@@ -324,6 +327,25 @@ class Robot:
         """Centre-of-mass drift J̇_com q̇ (3,), world, m/s²."""
         self._require_update()
         return self.data.acom[0]
+
+    @property
+    def centroidal_momentum_map(self) -> np.ndarray:
+        """A_g (6, nv): the centroidal momentum h = A_g q̇ (linear N·s, then angular about the CoM
+        N·m·s, world axes), on demand, cached until the next ``update``."""
+        return self._centroidal()[0]
+
+    @property
+    def centroidal_momentum_drift(self) -> np.ndarray:
+        """Ȧ_g q̇ (6,): the rate of change of the centroidal momentum at q̈ = 0, N and N·m."""
+        return self._centroidal()[1]
+
+    def _centroidal(self) -> tuple[np.ndarray, np.ndarray]:
+        self._require_update()
+        if self._centroidal_cache is None:
+            data = self._centroidal_data  # a Data of its own: the pass must not touch the tick's
+            pin.computeCentroidalMapTimeVariation(self.model, data, self.q, self.v)
+            self._centroidal_cache = (data.Ag.copy(), data.dAg @ self.v)
+        return self._centroidal_cache
 
     # ---- torques --------------------------------------------------------------------------------
 

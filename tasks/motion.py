@@ -1,4 +1,5 @@
-"""Motion tasks with a PD law: frame pose (any axes, any expression frame), CoM, joint posture.
+"""Motion tasks with a PD law: frame pose (any axes, any expression frame), CoM, joint posture,
+and the centroidal angular momentum.
 
 Every law is the decoupled unit-mass command of the operational-space formulation (2.11):
 f* = ẍ_ref + K_p (x_ref − x) + K_d (ẋ_ref − ẋ), with ``kp`` in 1/s² and ``kd`` in 1/s.
@@ -198,3 +199,33 @@ class PostureTask(Task):
             self.target = target
         command = self.kp * (np.asarray(self.target) - q) - self.kd * v
         return TaskRows(self.name, self._J, self._drift, command)
+
+
+class AngularMomentumTask(Task):
+    """The centroidal angular momentum L (about the CoM, world axes; Orin & Goswami 2008), per
+    unit of the robot's mass so that its rows share the CoM task's scale (m²/s² for L̇/m).
+
+    A damping law: L̇* = L̇_ref + K_d (L_ref − L), ``kd`` in 1/s; ``target`` is L_ref (N·m·s,
+    default 0) and ``rate`` L̇_ref (N·m). Beside the CoM task it fixes the whole contact wrench
+    (the CoM the net force, this task the net moment, hence the CoP), so that no lower level can
+    move the centre of pressure to serve itself.
+    """
+
+    def __init__(self, kd: float = 10.0, target: np.ndarray | None = None, weight: float = 1.0, name: str = "angular-momentum"):
+        self.name = name
+        check_gains(name, 0.0, kd)
+        check_weight(name, weight)
+        self.kd, self.weight = kd, weight
+        self.target = np.zeros(3) if target is None else np.asarray(target, dtype=float)
+        self.rate = np.zeros(3)
+
+    def validate(self, robot: Robot) -> None:
+        if self.target.shape != (3,):
+            raise ValueError(f"task {self.name!r}: target must be a 3-vector (N·m·s), got shape {self.target.shape}")
+
+    def rows(self, robot: Robot) -> TaskRows:
+        A = robot.centroidal_momentum_map[3:]
+        momentum = A @ robot.v
+        command = self.rate + self.kd * (self.target - momentum)
+        m = robot.mass
+        return TaskRows(self.name, A / m, robot.centroidal_momentum_drift[3:] / m, command / m)

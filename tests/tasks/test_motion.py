@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tasks.motion import AXES, CoMTask, FrameTask, PostureTask
+from tasks.motion import AXES, AngularMomentumTask, CoMTask, FrameTask, PostureTask
 
 EPS = 1e-6
 
@@ -84,3 +84,21 @@ def test_bad_task_parameters_say_what_is_allowed(load_robot):
         PostureTask(joints=["elbow"]).validate(robot)
     with pytest.raises(KeyError, match="no frame 'r_hnd'"):
         FrameTask("r_hnd").validate(robot)
+
+
+def test_angular_momentum_task_rows_against_finite_differences_and_pinocchio(load_robot, random_state):
+    robot = load_robot("humanoid")
+    q, v = random_state(robot)
+    robot.update(q, v)
+    task = AngularMomentumTask(kd=5.0)
+    rows = task.rows(robot)
+    data = robot.model.createData()
+    momentum = pin.computeCentroidalMomentum(robot.model, data, q, v)
+    m = robot.mass
+    np.testing.assert_allclose(rows.J @ v * m, momentum.angular, rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(rows.desired * m, -5.0 * momentum.angular, rtol=1e-10, atol=1e-10)
+    J = rows.J.copy()
+    robot.update(pin.integrate(robot.model, q, v * EPS), v)
+    np.testing.assert_allclose((robot.centroidal_momentum_map[3:] / m @ v - J @ v) / EPS, rows.drift, atol=1e-3 * max(1, abs(rows.drift).max()))
+    with pytest.raises(ValueError, match="gains must be finite"):
+        AngularMomentumTask(kd=-1.0)
