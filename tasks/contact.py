@@ -130,13 +130,18 @@ class Contact:
         """Index of F_z among this contact's force components."""
         return 2
 
+    @property
+    def condition_key(self) -> tuple:
+        """The parameters the contact conditions depend on (equal keys, equal conditions)."""
+        return (self.kind, self.mu, self.mu_moment, self.size, self.f_min, self.f_max, self.facets, self.grasp)
+
     def inequalities(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Contact conditions as C f_c ≤ d with rows ‖C_i‖ = 1, plus the names of the rows.
 
         Returns (C (r, dim), d (r,), names (r,)). Rows are normalised so a QP sees them at one
         scale. Computed once per set of parameters (they change when ``f_max`` is ramped).
         """
-        key = (self.kind, self.mu, self.mu_moment, self.size, self.f_min, self.f_max, self.facets, self.grasp)
+        key = self.condition_key
         if getattr(self, "_cache_key", None) != key:
             self.check()
             self._cache = self._inequalities()

@@ -21,7 +21,8 @@ step is tried first; if it breaks an inequality, the stage is solved exactly on 
 set and certified by its KKT conditions (``wbc.hqp.certificate``): the active set this stage had
 at the previous tick (in a closed loop it rarely changes), then the chosen QP solver's, refined
 by primal active-set iterations. A level reports ``solved`` only with such a certificate;
-otherwise DAQP is tried and, failing that, the level says what it is (``suboptimal``,
+otherwise the fallback solver is tried (quadprog where installed, else DAQP) and, failing that,
+the level says what it is (``suboptimal``,
 ``failed``) and ``Command.warning`` says which level, by how much and what was done. After the last stage every hard row is checked at the
 command, and any row broken by more than ``HARD_TOLERANCE`` is named in the warning.
 """
@@ -39,7 +40,7 @@ from wbc.formulation import TickProblem
 from wbc.hqp.certificate import CERTIFIED_SLACK, FEASIBILITY, Certificate, guesses, polish, refine
 from wbc.hqp.constraints import hard_constraints
 from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
-from wbc.hqp.qp import QPSolver, solve_daqp
+from wbc.hqp.qp import DIRECT, QPSolver, fallback_solver
 
 LEVEL_METRICS = ("euclidean", "task-inertia")
 NEGLIGIBLE = 1e-12
@@ -62,8 +63,9 @@ HARD_TOLERANCE = 1e-7
 class LevelReport:
     """How one level was solved: residual ‖J q̈ + J̇q̇ − f*‖, status, wall time (s), details.
 
-    ``status`` is ``solved`` (certified optimal given the levels above), ``solved:daqp`` (the
-    chosen solver failed, DAQP's solution is certified), ``no freedom left`` (the levels above
+    ``status`` is ``solved`` (certified optimal given the levels above), ``solved:quadprog`` or
+    ``solved:daqp`` (the chosen solver failed, the fallback's solution is certified; see
+    ``wbc.hqp.qp.fallback_solver``), ``no freedom left`` (the levels above
     fix it), ``closed-form`` (analytic back-end), ``relaxed`` (level 0 infeasible, see the
     command's warning), ``suboptimal`` (feasible, not certified) or ``failed`` (no step taken).
     """
@@ -77,7 +79,7 @@ class LevelReport:
     @property
     def optimal(self) -> bool:
         """Whether the level is certified at the optimum it can reach."""
-        return self.status in ("solved", "solved:daqp", "no freedom left", "closed-form")
+        return self.status in ("solved", "solved:quadprog", "solved:daqp", "no freedom left", "closed-form")
 
 
 @dataclass
@@ -102,7 +104,7 @@ class HierarchicalQP:
     """A strict cascade of QPs over x = (q̈, f_c); see the module docstring.
 
     ``counts`` tallies, over the controller's life, the stages that needed a QP (``qp``), those
-    the chosen solver's answer certified (``certified``), those DAQP rescued (``fallback``) and
+    the chosen solver's answer certified (``certified``), those the fallback rescued (``fallback``) and
     those left uncertified (``uncertified``).
     """
 
@@ -117,13 +119,15 @@ class HierarchicalQP:
         self.level_metric = level_metric
         self.qp = QPSolver(solver)
         self.solver = solver
+        self.fallback = fallback_solver()
         self.counts: Counter[str] = Counter()
         self._memory: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._rows_cache: dict = {}
 
     def solve(self, p: TickProblem, stack: Stack) -> QPSolution:
         """Solve the cascade at the tick ``p``; every level reported, every failure named."""
         nv, nf = p.nv, p.nf
-        hard = hard_constraints(p, stack)
+        hard = hard_constraints(p, stack, self._rows_cache)
         # Forces as accelerations of the whole mass: the variables x̃ = x / d share one scale.
         d = np.concatenate([np.ones(nv), np.full(nf, p.robot.mass)])
         scaled = hard.scaled(d)
@@ -178,7 +182,7 @@ class HierarchicalQP:
 
         In turn, until one certifies: the unconstrained least-squares step; the stage solved on
         the active set this stage had at the previous tick; the chosen QP solver's active set,
-        refined by primal active-set iterations; the same with DAQP.
+        refined by primal active-set iterations; the same with the fallback solver.
         """
         x, Z = self._x, self._Z
         k = Z.shape[1]
@@ -213,8 +217,8 @@ class HierarchicalQP:
         self.counts["qp"] += 1
         H, g = _regularised_objective(M_qp, r_qp)
         tried, best = [], None
-        for solver in (self.qp.name, "daqp") if self.qp.name != "daqp" else ("daqp",):
-            result = self.qp.solve(index, H, g, C, l, u) if solver == self.qp.name else solve_daqp(H, g, C, l, u)
+        for solver in (self.qp.name, self.fallback) if self.fallback != self.qp.name else (self.qp.name,):
+            result = self.qp.solve(index, H, g, C, l, u) if solver == self.qp.name else DIRECT[solver](H, g, C, l, u)
             z, certificate = polish(M_qp, r_qp, C, l, u, result.z, guesses(C, l, u, result.z, result.dual))
             words = result.status
             if not certificate.ok and certificate.violation <= REFINE_FROM:
@@ -226,8 +230,8 @@ class HierarchicalQP:
                     self.counts["certified"] += 1
                     return self._take(index, movable, C, l, u, z, "solved", tried[-1])
                 self.counts["fallback"] += 1
-                self._warnings.append(f"{name}: {self.qp.name} did not solve it ({tried[0]}); DAQP's solution is certified")
-                return self._take(index, movable, C, l, u, z, "solved:daqp", "; then ".join(tried))
+                self._warnings.append(f"{name}: {self.qp.name} did not solve it ({tried[0]}); {solver}'s solution is certified")
+                return self._take(index, movable, C, l, u, z, f"solved:{solver}", "; then ".join(tried))
             if best is None or _better(certificate, best[1]):
                 best = (z, certificate)
         detail = "; then ".join(tried)

@@ -63,48 +63,81 @@ def _unit_rows(M: np.ndarray, *vectors: np.ndarray) -> tuple[np.ndarray, ...]:
     return (M * scale[:, None], *(v * scale for v in vectors))
 
 
-def hard_constraints(p: TickProblem, stack: Stack) -> HardConstraints:
-    """Level 0 of ``stack`` at the tick ``p`` (see the module docstring)."""
+def hard_constraints(p: TickProblem, stack: Stack, cache: dict | None = None) -> HardConstraints:
+    """Level 0 of ``stack`` at the tick ``p`` (see the module docstring).
+
+    The contact and joint-limit rows' pattern (not their bounds' values for joint limits) is kept
+    in ``cache`` while the contacts' parameters and the stack's limits do not change.
+    """
     nv, nf = p.nv, p.nf
     n = nv + nf
     n_virtual = p.robot.n_virtual
-    eq_rows, eq_rhs, eq_names = [], [], []
+    eq_rows, eq_rhs = [], []
     if n_virtual:
         eq_rows.append(np.hstack([p.A[:n_virtual], p.Jc.T[:n_virtual]]))
         eq_rhs.append(-(p.b + p.g)[:n_virtual])
-        eq_names += [f"dynamics:virtual{i}" for i in range(n_virtual)]
     if nf:
         eq_rows.append(np.hstack([p.Jc, np.zeros((nf, nf))]))
         eq_rhs.append(-p.Jc_drift)
-        for contact, rows in p.contact_slices.items():
-            eq_names += [f"{contact}:held{i}" for i in range(rows.stop - rows.start)]
     A, b = _unit_rows(np.vstack(eq_rows), np.concatenate(eq_rhs)) if eq_rows else (np.zeros((0, n)), np.zeros(0))
-    C_rows, lower, upper, names = [], [], [], []
-    for contact in p.contacts:
-        Cc, dc, labels = contact.inequalities()
-        rows = np.zeros((Cc.shape[0], n))
-        where = p.contact_slices[contact.name]
-        rows[:, nv + where.start : nv + where.stop] = Cc
-        C_rows.append(rows)
-        lower.append(np.full(len(dc), -np.inf))
-        upper.append(dc)
-        names += [f"{contact.name}:{label}" for label in labels]
+    static = _static_rows(p, stack, cache if cache is not None else {})
+    C_rows, lower, upper = [static.C_contacts], [static.l_contacts], [static.u_contacts]
     if stack.torque_limits is not None:
         tau_max = stack.torque_limits.bounds(p.robot)
         C_rows.append(p.torque_map)
         lower.append(-tau_max - p.torque_offset)
         upper.append(tau_max - p.torque_offset)
-        names += [f"torque:{j}" for j in p.robot.actuated_joints]
     if stack.joint_limits is not None:
         qdd_min, qdd_max = stack.joint_limits.acceleration_bounds(p.robot)
-        rows = np.zeros((p.robot.k, n))
-        rows[:, n_virtual : n_virtual + p.robot.k] = np.eye(p.robot.k)
-        C_rows.append(rows)
+        C_rows.append(static.C_joints)
         lower.append(qdd_min)
         upper.append(qdd_max)
+    C, l, u = _unit_rows(np.vstack(C_rows), np.concatenate(lower), np.concatenate(upper))
+    return HardConstraints(A, b, static.eq_names, C, l, u, static.names)
+
+
+@dataclass(frozen=True)
+class _StaticRows:
+    C_contacts: np.ndarray
+    l_contacts: np.ndarray
+    u_contacts: np.ndarray
+    C_joints: np.ndarray
+    eq_names: list[str]
+    names: list[str]
+
+
+def _static_rows(p: TickProblem, stack: Stack, cache: dict) -> _StaticRows:
+    """The rows of level 0 that do not change from tick to tick while the parameters do not."""
+    nv, nf = p.nv, p.nf
+    n = nv + nf
+    inequalities = [contact.inequalities() for contact in p.contacts]  # each checks its parameters
+    key = (
+        n,
+        tuple((c.name, c.condition_key) for c in p.contacts),
+        stack.torque_limits is not None,
+        stack.joint_limits is not None,
+    )
+    if cache.get("key") == key:
+        return cache["rows"]
+    n_virtual = p.robot.n_virtual
+    eq_names = [f"dynamics:virtual{i}" for i in range(n_virtual)]
+    for contact, rows in p.contact_slices.items():
+        eq_names += [f"{contact}:held{i}" for i in range(rows.stop - rows.start)]
+    blocks, bounds, names = [np.zeros((0, n))], [np.zeros(0)], []
+    for contact, (Cc, dc, labels) in zip(p.contacts, inequalities):
+        rows = np.zeros((Cc.shape[0], n))
+        where = p.contact_slices[contact.name]
+        rows[:, nv + where.start : nv + where.stop] = Cc
+        blocks.append(rows)
+        bounds.append(dc)
+        names += [f"{contact.name}:{label}" for label in labels]
+    if stack.torque_limits is not None:
+        names += [f"torque:{j}" for j in p.robot.actuated_joints]
+    C_joints = np.zeros((p.robot.k, n))
+    C_joints[:, n_virtual : n_virtual + p.robot.k] = np.eye(p.robot.k)
+    if stack.joint_limits is not None:
         names += [f"joint:{j}" for j in p.robot.actuated_joints]
-    if C_rows:
-        C, l, u = _unit_rows(np.vstack(C_rows), np.concatenate(lower), np.concatenate(upper))
-    else:
-        C, l, u = np.zeros((0, n)), np.zeros(0), np.zeros(0)
-    return HardConstraints(A, b, eq_names, C, l, u, names)
+    u = np.concatenate(bounds)
+    rows = _StaticRows(np.vstack(blocks), np.full(len(u), -np.inf), u, C_joints, eq_names, names)
+    cache.update(key=key, rows=rows)
+    return rows

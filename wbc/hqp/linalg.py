@@ -13,20 +13,14 @@ RANK_TOLERANCE = 1e-9
 def least_squares_and_null_space(M: np.ndarray, r: np.ndarray, tol: float = RANK_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
     """The least-norm z minimising ‖M z + r‖ and an orthonormal basis of the null space of M.
 
-    A complete QR of Mᵀ when M (m, n) is wide and of full row rank (the usual case, several
-    times cheaper than an SVD); the SVD otherwise. LAPACK is called directly: on these small
-    matrices numpy's wrappers cost several times the factorisation itself.
+    A column-pivoted (rank-revealing) QR of Mᵀ, several times cheaper than an SVD; an economic QR
+    when M is tall and of full column rank. LAPACK is called directly: on these small matrices
+    numpy's wrappers cost several times the factorisation itself.
     """
     m, n = M.shape
     if m == 0:
         return np.zeros(n), np.eye(n)
-    if m <= n:
-        Q, R = _complete_qr(M.T)
-        diagonal = np.abs(np.diag(R))
-        if diagonal.min() > tol * max(1.0, np.abs(R).max()):
-            y, _ = lapack.dtrtrs(R, r, lower=0, trans=1)
-            return -Q[:, :m] @ y, Q[:, m:]
-    else:
+    if m > n:
         z = _full_column_rank_least_squares(M, r, tol)
         if z is not None:
             return z, np.zeros((n, 0))
@@ -48,7 +42,10 @@ def _rank_revealing(M: np.ndarray, r: np.ndarray, tol: float) -> tuple[np.ndarra
     if rank == 0:
         return np.zeros(n), Q
     R = np.triu(qr[:rank, :])  # (ρ, m): columns in pivot order
-    y = least_squares(R.T, r[jpvt - 1], tol)
+    if rank == m:  # full row rank: Rᵀ is square and triangular
+        y, _ = lapack.dtrtrs(R, -r[jpvt - 1], lower=0, trans=1)
+    else:
+        y = least_squares(R.T, r[jpvt - 1], tol)
     return Q[:, :rank] @ y, Q[:, rank:]
 
 
@@ -77,16 +74,6 @@ def _full_column_rank_least_squares(M: np.ndarray, r: np.ndarray, tol: float) ->
     Qt_r, _, _ = lapack.dormqr("L", "T", qr, tau, r.reshape(-1, 1).copy(), max(1, n))
     y, _ = lapack.dtrtrs(R, Qt_r[:n, 0], lower=0)
     return -y
-
-
-def _complete_qr(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Q (n, n) and R (m, m) of A (n, m), n ≥ m, by LAPACK's geqrf and orgqr."""
-    n, m = A.shape
-    qr, tau, _, _ = lapack.dgeqrf(A)
-    full = np.zeros((n, n), order="F")
-    full[:, :m] = qr
-    Q, _, _ = lapack.dorgqr(full, tau)
-    return Q, np.triu(qr[:m, :m])
 
 
 def _full_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

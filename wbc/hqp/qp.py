@@ -15,7 +15,8 @@ import proxsuite
 import qpsolvers
 
 SOLVERS = ("proxqp", "daqp", "quadprog", "osqp", "clarabel")
-"""Selectable QP solvers: ProxQP and DAQP through their own APIs, the others through ``qpsolvers``."""
+"""Selectable QP solvers: ProxQP, DAQP and quadprog through their own APIs (with multipliers),
+OSQP and Clarabel through ``qpsolvers``."""
 PROXQP_EPS = 1e-6
 """ProxQP's absolute tolerance on the stage's normalised rows and unit-scaled objective."""
 PROXQP_MAX_ITER = 50
@@ -40,10 +41,9 @@ class QPSolver:
     def __init__(self, solver: str = "proxqp"):
         if solver not in SOLVERS:
             raise ValueError(f"unknown QP solver {solver!r}; choose from {SOLVERS}")
-        if solver not in ("proxqp", "daqp") and solver not in qpsolvers.available_solvers:
+        if solver not in installed_solvers():
             raise ValueError(
-                f"QP solver {solver!r} is not installed (pip install the 'solvers' extra); "
-                f"installed: {sorted({'proxqp', 'daqp', *qpsolvers.available_solvers} & set(SOLVERS))}"
+                f"QP solver {solver!r} is not installed (pip install the 'solvers' extra); installed: {installed_solvers()}"
             )
         self.name = solver
         self._proxqp: dict[int, proxsuite.proxqp.dense.QP] = {}
@@ -52,8 +52,8 @@ class QPSolver:
         """Solve with this solver (``stage`` keys ProxQP's reusable workspace)."""
         if self.name == "proxqp":
             return self._solve_proxqp(stage, H, g, C, l, u)
-        if self.name == "daqp":
-            return solve_daqp(H, g, C, l, u)
+        if self.name in DIRECT:
+            return DIRECT[self.name](H, g, C, l, u)
         return _solve_qpsolvers(self.name, H, g, C, l, u)
 
     def _solve_proxqp(self, stage: int, H, g, C, l, u) -> QPResult:
@@ -89,6 +89,41 @@ def solve_daqp(H, g, C, l, u) -> QPResult:
     x, _, exitflag, info = daqp.solve(H, g, C, u, l, np.zeros(len(u), dtype=np.intc), eps_prox=0.0)
     ok = exitflag == 1 and bool(np.all(np.isfinite(x)))
     return QPResult(np.asarray(x) if ok else np.zeros(H.shape[0]), np.asarray(info["lam"]) if ok else None, ok, f"daqp:exitflag {exitflag}")
+
+
+def solve_quadprog(H, g, C, l, u) -> QPResult:
+    """quadprog (Goldfarb–Idnani dual active set); H must be positive definite."""
+    import quadprog
+
+    upper, lower = np.isfinite(u), np.isfinite(l)
+    G = np.vstack([-C[upper], C[lower]]).T  # quadprog: Gᵀ z ≥ h
+    h = np.concatenate([-u[upper], l[lower]])
+    try:
+        z, _, _, _, multipliers, _ = quadprog.solve_qp(H, -g, G, h)
+    except ValueError as error:  # "constraints are inconsistent" or "matrix G is not positive definite"
+        return QPResult(np.zeros(H.shape[0]), None, False, f"quadprog: {error}")
+    dual = np.zeros(len(u))
+    n_upper = int(upper.sum())
+    dual[np.flatnonzero(upper)] += multipliers[:n_upper]
+    dual[np.flatnonzero(lower)] -= multipliers[n_upper:]
+    return QPResult(z, dual, True, "quadprog: solved")
+
+
+DIRECT = {"daqp": solve_daqp, "quadprog": solve_quadprog}
+"""The solvers called through their own API, by name (ProxQP keeps workspaces: ``QPSolver``)."""
+
+
+def installed_solvers() -> list[str]:
+    """The options of ``SOLVERS`` that can run here."""
+    return [s for s in SOLVERS if s in ("proxqp", "daqp") or s in qpsolvers.available_solvers]
+
+
+def fallback_solver() -> str:
+    """The rescue of a stage the chosen solver did not solve: quadprog where installed (an exact
+    dual active-set method; on 2 × 210 stress states it left 0.2 % and 0.5 % of the levels
+    uncertified against DAQP's 2.4 % and 5.9 %), else DAQP. quadprog is GPL-licensed, so it is an
+    optional extra (``solvers``), not a dependency."""
+    return "quadprog" if "quadprog" in installed_solvers() else "daqp"
 
 
 def _solve_qpsolvers(solver: str, H, g, C, l, u) -> QPResult:

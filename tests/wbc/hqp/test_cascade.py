@@ -69,14 +69,16 @@ def test_a_level_proxqp_fails_is_refined_from_where_it_stands(binding, monkeypat
     np.testing.assert_allclose(command.qdd, reference.qdd, atol=1e-6 * np.abs(reference.qdd).max())
 
 
-def test_a_level_proxqp_fails_is_solved_by_daqp_and_says_so(binding, monkeypatch):
+def test_a_level_proxqp_fails_is_solved_by_the_fallback_and_says_so(binding, monkeypatch):
     case, (q, v) = binding
     reference = Controller(case.robot, copy.deepcopy(case.stack), solver="daqp").tick(q, v)
     monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
     monkeypatch.setattr("wbc.hqp.cascade.refine", _no_refinement)
     controller = Controller(case.robot, copy.deepcopy(case.stack))
     command = controller.tick(q, v)
-    assert "solved:daqp" in [level.status for level in command.levels]
+    fallback = qp_module.fallback_solver()
+    assert f"solved:{fallback}" in [level.status for level in command.levels]
+    assert f"{fallback}'s solution is certified" in command.warning
     assert "proxqp did not solve it" in command.warning and "forced failure" in command.warning
     assert controller.hqp.counts["fallback"] >= 1
     np.testing.assert_allclose(command.qdd, reference.qdd, atol=1e-6 * np.abs(reference.qdd).max())
@@ -86,7 +88,7 @@ def test_a_level_no_solver_solves_is_named_with_what_was_done(binding, monkeypat
     case, (q, v) = binding
     monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
     monkeypatch.setattr("wbc.hqp.cascade.refine", _no_refinement)
-    monkeypatch.setattr("wbc.hqp.cascade.solve_daqp", lambda H, g, C, l, u: _failing(None, 0, H, g, C, l, u))
+    monkeypatch.setitem(qp_module.DIRECT, qp_module.fallback_solver(), lambda H, g, C, l, u: _failing(None, 0, H, g, C, l, u))
     command = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
     statuses = [level.status for level in command.levels]
     assert not all(level.optimal for level in command.levels)

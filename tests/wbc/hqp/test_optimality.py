@@ -14,6 +14,7 @@ full and upper-body postures; CoM targets far enough to push the CoP to the sole
 from __future__ import annotations
 
 import copy
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -28,6 +29,7 @@ from tasks.motion import CoMTask, FrameTask, PostureTask
 from tasks.stack import Stack
 from wbc import formulation
 from wbc.controller import Controller
+from wbc.hqp import SOLVERS
 
 SOLE = (0.25, 0.11)
 UPPER_BODY = ("neck_yaw", "neck_pitch") + tuple(
@@ -241,15 +243,15 @@ def _check(command, stack, robot, q, v, ref_residuals, relative):
     return failures, uncertified
 
 
-def _run(robot, cases, running, relative):
+def _run(robot, cases, running, relative, solver="proxqp"):
     kept: dict[str, Controller] = {}
     failures, uncertified, levels = [], 0, 0
     for n, (kind, stack, q, v, ref) in enumerate(cases):
         if running:
-            controller = kept.setdefault(kind, Controller(robot, copy.deepcopy(stack)))
+            controller = kept.setdefault(kind, Controller(robot, copy.deepcopy(stack), solver=solver))
             controller.stack = copy.deepcopy(stack)  # its solver workspaces are reused
         else:
-            controller = Controller(robot, copy.deepcopy(stack))
+            controller = Controller(robot, copy.deepcopy(stack), solver=solver)
         command = controller.tick(q, v)
         found, missed = _check(command, stack, robot, q, v, ref, relative)
         failures += [f"state {n} ({kind}): {f}" for f in found]
@@ -270,8 +272,11 @@ def test_no_level_claims_an_optimum_it_does_not_reach(humanoid, running, reach):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("reach", [0.03, 0.15])
-def test_no_level_claims_an_optimum_it_does_not_reach_on_all_states(humanoid, reach):
-    failures, uncertified = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11, reach=reach), False, RELATIVE[reach])
+def test_no_level_claims_an_optimum_it_does_not_reach_on_all_states(humanoid, reach, solver):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # qpsolvers converts dense matrices for the sparse solvers
+        failures, uncertified = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11, reach=reach), False, RELATIVE[reach], solver)
     assert not failures, "\n".join(failures[:20])
-    print(f"reach {reach} m: uncertified levels {uncertified:.1%}")
+    print(f"{solver}, reach {reach} m: uncertified levels {uncertified:.1%}")
