@@ -38,6 +38,7 @@ from tasks.motion import CoMTask, FrameTask, PostureTask
 from tasks.stack import Stack
 from wbc import formulation
 from wbc.controller import Command, Controller
+from wbc.hqp.qp import installed_solvers
 from wbc.peers import RUN_PEER
 from wbc.sim import Simulation, scene
 
@@ -370,14 +371,16 @@ def first_tick_agreement(
     return report
 
 
-def peer_report(rounds: int = 5, python: Path | str | None = None, solvers: Sequence[str] = ("proxqp", "daqp")) -> dict:
+def peer_report(rounds: int = 5, python: Path | str | None = None, solvers: Sequence[str] | None = None) -> dict:
     """The whole peer comparison with defaults (humanoid, 0.5 s of swaying states), JSON-ready.
 
     ``python`` runs the peers (default: the peer venv, created on first use); each of our QP
-    ``solvers`` is timed as a contestant of its own, and its stage tallies are reported (how many
+    ``solvers`` (default: ProxQP, DAQP and quadprog where installed) is timed as a contestant of its own, and its stage tallies are reported (how many
     stages needed a QP, were solved from the previous tick's active set, were certified, fell
     back to DAQP, stayed uncertified).
     """
+    if solvers is None:
+        solvers = [s for s in ("proxqp", "daqp", "quadprog") if s in installed_solvers()]
     robot = robots.load("humanoid")
     q0 = robot.configuration("stand")
     states = swaying_states(robot, q0)

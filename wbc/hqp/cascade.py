@@ -97,15 +97,15 @@ class QPSolution:
 class _Stage:
     status: str
     detail: str = ""
-    warning: str = ""
 
 
 class HierarchicalQP:
     """A strict cascade of QPs over x = (q̈, f_c); see the module docstring.
 
-    ``counts`` tallies, over the controller's life, the stages that needed a QP (``qp``), those
-    the chosen solver's answer certified (``certified``), those the fallback rescued (``fallback``) and
-    those left uncertified (``uncertified``).
+    ``counts`` tallies, over the controller's life, the stages solved on the previous tick's
+    active set (``warm``), those that needed a QP (``qp``), those the chosen solver's active set
+    certified (``certified``), those the fallback rescued (``fallback``) and those left
+    uncertified (``uncertified``).
     """
 
     def __init__(self, solver: str = "proxqp", level_metric: str = "euclidean"):
@@ -119,7 +119,7 @@ class HierarchicalQP:
         self.level_metric = level_metric
         self.qp = QPSolver(solver)
         self.solver = solver
-        self.fallback = fallback_solver()
+        self.fallback = fallback_solver(solver)
         self.counts: Counter[str] = Counter()
         self._memory: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._rows_cache: dict = {}

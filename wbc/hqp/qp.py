@@ -118,12 +118,12 @@ def installed_solvers() -> list[str]:
     return [s for s in SOLVERS if s in ("proxqp", "daqp") or s in qpsolvers.available_solvers]
 
 
-def fallback_solver() -> str:
-    """The rescue of a stage the chosen solver did not solve: quadprog where installed (an exact
-    dual active-set method; on 2 × 210 stress states it left 0.2 % and 0.5 % of the levels
-    uncertified against DAQP's 2.4 % and 5.9 %), else DAQP. quadprog is GPL-licensed, so it is an
-    optional extra (``solvers``), not a dependency."""
-    return "quadprog" if "quadprog" in installed_solvers() else "daqp"
+def fallback_solver(solver: str) -> str:
+    """The rescue of a stage ``solver`` did not solve: quadprog where installed (an exact dual
+    active-set method; alone on 2 × 210 stress states it left 0.2 % and 0.5 % of the levels
+    uncertified against DAQP's 2.4 % and 5.9 %), else, or for quadprog itself, DAQP. quadprog is
+    GPL-licensed, so it is an optional extra (``solvers``), not a dependency."""
+    return "quadprog" if solver != "quadprog" and "quadprog" in installed_solvers() else "daqp"
 
 
 def _solve_qpsolvers(solver: str, H, g, C, l, u) -> QPResult:

@@ -76,7 +76,7 @@ def test_a_level_proxqp_fails_is_solved_by_the_fallback_and_says_so(binding, mon
     monkeypatch.setattr("wbc.hqp.cascade.refine", _no_refinement)
     controller = Controller(case.robot, copy.deepcopy(case.stack))
     command = controller.tick(q, v)
-    fallback = qp_module.fallback_solver()
+    fallback = qp_module.fallback_solver("proxqp")
     assert f"solved:{fallback}" in [level.status for level in command.levels]
     assert f"{fallback}'s solution is certified" in command.warning
     assert "proxqp did not solve it" in command.warning and "forced failure" in command.warning
@@ -88,7 +88,7 @@ def test_a_level_no_solver_solves_is_named_with_what_was_done(binding, monkeypat
     case, (q, v) = binding
     monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
     monkeypatch.setattr("wbc.hqp.cascade.refine", _no_refinement)
-    monkeypatch.setitem(qp_module.DIRECT, qp_module.fallback_solver(), lambda H, g, C, l, u: _failing(None, 0, H, g, C, l, u))
+    monkeypatch.setitem(qp_module.DIRECT, qp_module.fallback_solver("proxqp"), lambda H, g, C, l, u: _failing(None, 0, H, g, C, l, u))
     command = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
     statuses = [level.status for level in command.levels]
     assert not all(level.optimal for level in command.levels)
