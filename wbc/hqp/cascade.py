@@ -308,12 +308,9 @@ def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, 
 
     A stage's Hessian MᵀM is singular wherever the level leaves freedom. The QP solvers only have
     to find the active set; the stage is then solved exactly on it (``polish``), so the small
-    bias the regularisation gives the solver's point does not remain. Without rows (a stage with
-    no objective), the nearest feasible point is sought.
+    bias the regularisation gives the solver's point does not remain.
     """
     k = Mz.shape[1]
-    if Mz.shape[0] == 0:
-        return np.eye(k), np.zeros(k)
     H = Mz.T @ Mz
     size = float(np.linalg.norm(H))
     return H / size + TIKHONOV * np.eye(k), Mz.T @ rz / size
