@@ -130,7 +130,7 @@ class HierarchicalQP:
         hard = hard_constraints(p, stack, self._rows_cache)
         # Forces as accelerations of the whole mass: the variables x̃ = x / d share one scale.
         d = np.concatenate([np.ones(nv), np.full(nf, p.robot.mass)])
-        scaled = hard.scaled(d)
+        scaled = hard.unit_rows(d)
         self._x, self._Z = least_squares_and_null_space(scaled.A, -scaled.b)
         self._C, self._l, self._u = scaled.C, scaled.l, scaled.u
         self._first = True
@@ -154,25 +154,25 @@ class HierarchicalQP:
                 self._null = null_space(Jx @ Z, Z.shape[1])  # Λ may be singular: hold all of J
             self._hold()
             reports.append(LevelReport(name, residual, stage.status, time.perf_counter() - start, stage.detail))
+        q_free = np.abs(self._Z[:nv]).max(initial=0.0) >= NEGLIGIBLE  # else A's factorisation is not needed
         for name, objective in (
-            ("regularisation:acceleration-energy", lambda: _energy_objective(p)),
+            ("regularisation:acceleration-energy", (lambda: _energy_objective(p)) if q_free else None),
             ("regularisation:torque", lambda: (p.torque_map * d, p.torque_offset)),
         ):
             start = time.perf_counter()
-            if name.endswith("energy") and np.abs(self._Z[:nv]).max(initial=0.0) < NEGLIGIBLE:
-                stage = _Stage("no freedom left")  # q̈ is fixed already: A's factorisation is not needed
-            else:
+            stage = _Stage("no freedom left")
+            if objective is not None:
                 stage = self._stage(len(reports), name, *objective())
                 self._hold()
             reports.append(LevelReport(name, float("nan"), stage.status, time.perf_counter() - start, stage.detail))
         x = self._x * d
-        broken = hard.violations(x, HARD_TOLERANCE)
+        broken, active = hard.check(x, HARD_TOLERANCE, ACTIVE_TOLERANCE)
         if broken:
             worst = sorted(broken.items(), key=lambda item: -item[1])
             listed = ", ".join(f"{name} by {v:.3g}" for name, v in worst[:8])
             more = f" and {len(worst) - 8} more" if len(worst) > 8 else ""
             self._warnings.append(f"hard constraints broken by the command (normalised rows): {listed}{more}")
-        return QPSolution(x[:nv], x[nv:], reports, hard.active(x, ACTIVE_TOLERANCE), self._warnings)
+        return QPSolution(x[:nv], x[nv:], reports, active, self._warnings)
 
     # ---- one stage ------------------------------------------------------------------------------
 
@@ -356,7 +356,7 @@ class _TaskInertia:
     """Λ_j = (J_j A⁻¹ N_cᵀ J_jᵀ)⁺ (5.24) of each level at one tick (A⁻¹ N_cᵀ computed once)."""
 
     def __init__(self, p: TickProblem):
-        A_inv = np.linalg.inv(p.A)
+        A_inv = p.robot.A_inv
         self.A_inv = A_inv
         if p.nf:
             Upsilon_c = p.Jc @ A_inv @ p.Jc.T

@@ -1,10 +1,12 @@
-"""Level 0 of the cascade: the hard rows in x = (q̈, f_c), each of unit norm.
+"""Level 0 of the cascade: the hard rows in x = (q̈, f_c).
 
 Equalities A x = b: the unactuated rows of (5.2) (a floating base's 6 virtual joints carry no
 torque, (5.29)) and J_c q̈ + J̇_c q̇ = 0 for the rigid contacts. Inequalities l ≤ C x ≤ u: every
 contact's conditions (Fig. 5.4, ``tasks.contact``), the torque limits and the joint limits as q̈
-bounds. Rows are normalised so that every tolerance means the same thing on every row (N, N·m or
-rad/s² alike become units of the row).
+bounds. The rows are built in their own units (N, N·m, rad/s²); the solver works on them
+normalised over its scaled variables (:meth:`HardConstraints.unit_rows`), and a command is
+checked on them normalised over x (:meth:`HardConstraints.check`), so that every tolerance means
+the same thing on every row.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from wbc.formulation import TickProblem
 
 @dataclass(frozen=True)
 class HardConstraints:
-    """A x = b (rows named ``eq_names``) and l ≤ C x ≤ u (rows named ``names``), unit rows."""
+    """A x = b (rows named ``eq_names``) and l ≤ C x ≤ u (rows named ``names``)."""
 
     A: np.ndarray
     b: np.ndarray
@@ -29,37 +31,35 @@ class HardConstraints:
     u: np.ndarray
     names: list[str]
 
-    def violations(self, x: np.ndarray, tol: float) -> dict[str, float]:
-        """Rows that x breaks by more than ``tol`` (normalised units), with the amount."""
-        out = {}
-        eq = np.abs(self.A @ x - self.b)
-        for name, v in zip(self.eq_names, eq):
-            if v > tol:
-                out[name] = float(v)
-        Cx = self.C @ x
-        excess = np.maximum(Cx - self.u, self.l - Cx)
-        for name, v in zip(self.names, excess):
-            if v > tol:
-                out[name] = float(v)
-        return out
-
-    def scaled(self, d: np.ndarray) -> HardConstraints:
-        """The same rows over x̃ = x / d (columns scaled by d), renormalised to unit norm."""
+    def unit_rows(self, d: np.ndarray) -> HardConstraints:
+        """The same rows over x̃ = x / d (columns scaled by d), each of unit norm."""
         A, b = _unit_rows(self.A * d, self.b)
         C, l, u = _unit_rows(self.C * d, self.l, self.u)
         return HardConstraints(A, b, self.eq_names, C, l, u, self.names)
 
-    def active(self, x: np.ndarray, tol: float) -> list[str]:
-        """Inequalities within ``tol`` of a bound at x."""
+    def check(self, x: np.ndarray, broken: float, active: float) -> tuple[dict[str, float], list[str]]:
+        """At x, on rows of unit norm: the rows broken by more than ``broken`` with the amount,
+        and the inequalities within ``active`` of a bound."""
+        eq = np.abs(self.A @ x - self.b) / _row_norms(self.A)
         Cx = self.C @ x
-        at_bound = (self.u - Cx < tol) | (Cx - self.l < tol)
-        return [name for name, a in zip(self.names, at_bound) if a]
+        norms = _row_norms(self.C)
+        above, below = (Cx - self.u) / norms, (self.l - Cx) / norms
+        excess = np.maximum(above, below)
+        out = {name: float(v) for name, v in zip(self.eq_names, eq) if v > broken}
+        out.update({name: float(v) for name, v in zip(self.names, excess) if v > broken})
+        at_bound = (above > -active) | (below > -active)
+        return out, [name for name, a in zip(self.names, at_bound) if a]
+
+
+def _row_norms(M: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row (1 for a zero row, which is kept as it is)."""
+    norms = np.sqrt(np.einsum("ij,ij->i", M, M))
+    return np.where(norms > 1e-12, norms, 1.0)
 
 
 def _unit_rows(M: np.ndarray, *vectors: np.ndarray) -> tuple[np.ndarray, ...]:
     """Rows scaled to unit norm (a zero row is kept as it is)."""
-    norms = np.linalg.norm(M, axis=1)
-    scale = 1.0 / np.where(norms > 1e-12, norms, 1.0)
+    scale = 1.0 / _row_norms(M)
     return (M * scale[:, None], *(v * scale for v in vectors))
 
 
@@ -79,7 +79,7 @@ def hard_constraints(p: TickProblem, stack: Stack, cache: dict | None = None) ->
     if nf:
         eq_rows.append(np.hstack([p.Jc, np.zeros((nf, nf))]))
         eq_rhs.append(-p.Jc_drift)
-    A, b = _unit_rows(np.vstack(eq_rows), np.concatenate(eq_rhs)) if eq_rows else (np.zeros((0, n)), np.zeros(0))
+    A, b = (np.vstack(eq_rows), np.concatenate(eq_rhs)) if eq_rows else (np.zeros((0, n)), np.zeros(0))
     static = _static_rows(p, stack, cache if cache is not None else {})
     C_rows, lower, upper = [static.C_contacts], [static.l_contacts], [static.u_contacts]
     if stack.torque_limits is not None:
@@ -92,7 +92,7 @@ def hard_constraints(p: TickProblem, stack: Stack, cache: dict | None = None) ->
         C_rows.append(static.C_joints)
         lower.append(qdd_min)
         upper.append(qdd_max)
-    C, l, u = _unit_rows(np.vstack(C_rows), np.concatenate(lower), np.concatenate(upper))
+    C, l, u = np.vstack(C_rows), np.concatenate(lower), np.concatenate(upper)
     return HardConstraints(A, b, static.eq_names, C, l, u, static.names)
 
 
