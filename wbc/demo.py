@@ -17,7 +17,7 @@ import robots
 from wbc.controller import BACKENDS, Controller
 from wbc.sim import Simulation, scene
 from wbc.sim.joint_hold import JointHold
-from wbc.stacks import humanoid_standing
+from wbc.stacks import SOLE, humanoid_standing
 
 NOSLIP_ITERATIONS = 10
 """The ground's friction without creep (see ``wbc.sim.Simulation``)."""
@@ -109,7 +109,7 @@ def _run(
     recorder = _recorder(robot, world, fps) if html is not None or live else None
     if live:
         print(f"live view at {recorder.live()} (127.0.0.1 only)", flush=True)
-    deviation, pushed, steps = 0.0, False, 0
+    deviation, posture, pushed, steps = 0.0, 0.0, False, 0
     feet = _FeetWatch(robot, sim)
     start = time.perf_counter()
     while sim.t < duration - 1e-9:
@@ -120,6 +120,7 @@ def _run(
         tau = law(q, v, sim.t)
         deviation = max(deviation, float(np.linalg.norm(robot.com - com0)))
         feet.observe()
+        posture = max(posture, float(np.abs(q[robot.nq - robot.k :] - q0[robot.nq - robot.k :]).max()))
         if recorder is not None and steps % frame_every == 0:
             recorder.add_frame(q)
         sim.step(tau)
@@ -134,7 +135,7 @@ def _run(
         "com_error_max_m": deviation,
         "com_error_final_m": float(np.linalg.norm(robot.com - com0)),
         **feet.metrics(),
-        "posture_error_max_rad": float(np.abs(sim.state()[0][robot.nq - robot.k :] - q0[robot.nq - robot.k :]).max()),
+        "posture_error_max_rad": posture,
         "simulated_s": sim.t,
         "real_time_factor": sim.t / wall,
     }
@@ -164,11 +165,9 @@ class _FeetWatch:
         self.start = {s: robot.frame_placement(s).translation.copy() for s in self.SOLES}
         self.slide = 0.0
         self.loaded = self.inside = 0
-        self.weight = robot.mass * 9.81
+        self.weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
 
     def observe(self) -> None:
-        from wbc.stacks import SOLE
-
         points = self.sim.contacts()
         for sole, body in self.SOLES.items():
             placement = self.robot.frame_placement(sole)
