@@ -57,6 +57,7 @@ def stand(
         controller="CoM / chest + hip orientation / posture (wbc.stacks.humanoid_standing)",
         tick_ms={"median": 1e3 * float(np.median(ticks)), "p90": 1e3 * float(np.percentile(ticks, 90))},
         warnings=warnings[:5],
+        warnings_total=len(warnings),  # the first five are listed
     )
     return result
 

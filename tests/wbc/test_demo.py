@@ -20,6 +20,7 @@ def test_demo_stand_writes_its_recording_and_metrics(tmp_path, capsys):
     assert 0.0 < result["sole_slide_max_m"] < 0.03
     assert 0.5 < result["cop_inside_fraction"] <= 1.0
     assert 0.0 < result["posture_error_max_rad"] < 0.5
+    assert result["warnings_total"] == len(result["warnings"]) == 0
     assert html.stat().st_size > 10_000 and "<html" in html.read_text()[:2000].lower()
 
 
