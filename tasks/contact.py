@@ -15,8 +15,10 @@ its origin. Pressing on the ground thus gives F_z < 0, and the contact condition
 * a *grasp* (a hand closed around a rung) holds in every direction: only |F_i| ≤ f_max per
   component, no unilateral or friction condition.
 
-A *rigid* contact is a constraint, J_c q̈ + J̇_c q̇ = 0 (5.4 with ẍ_c = 0), and its force is a
-decision variable. A *compliant* contact (stiffness ``k_s`` in N/m, the environment of Ch. 2–4)
+A *rigid* contact is a constraint, J_c q̈ + J̇_c q̇ = ẍ_c* (5.4), and its force is a decision
+variable; ẍ_c* = 0 unless the contact has a ``level`` reference: then the contact's tilt (its rx,
+ry rows) is driven toward that orientation, ẍ_c* = K_p e − K_d ω on those rows (a foot that lands
+on its edge is turned flat instead of being held tilted). A *compliant* contact (stiffness ``k_s`` in N/m, the environment of Ch. 2–4)
 does not constrain the motion; its force is measured and enters the dynamics as known.
 """
 
@@ -26,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pinocchio as pin
 
 from tasks.base import rotate_rows
 
@@ -43,7 +46,9 @@ class Contact:
     ``size`` = (l_x, l_y) in m for plane contacts, (0, l_y) for line contacts. ``f_min`` and
     ``f_max`` bound the normal force magnitude (N); ``f_max`` may be ramped every tick for smooth
     contact transitions (Ch. 5.3). ``mu`` and ``mu_moment`` (μ', m) are the static friction
-    coefficients for forces and yaw moment. ``rotation`` (3×3) turns the robot frame into the
+    coefficients for forces and yaw moment. ``level`` (3×3 world rotation, or None) is the
+    orientation the contact frame should have on its surface, ``level_gains`` (K_p 1/s², K_d
+    1/s) how hard its tilt is driven there (see the module docstring). ``rotation`` (3×3) turns the robot frame into the
     contact frame when the frame's z axis is not the contact normal (e.g. a palm frame whose z
     points out of the palm, towards the environment: ``rotation = diag(1, −1, −1)``).
     """
@@ -60,6 +65,8 @@ class Contact:
     name: str = field(default="")
     rotation: np.ndarray | None = None
     grasp: bool = False
+    level: np.ndarray | None = None
+    level_gains: tuple[float, float] = (100.0, 20.0)
 
     def __post_init__(self) -> None:
         self.name = self.name or f"contact:{self.frame}"
@@ -125,6 +132,21 @@ class Contact:
     def drift(self, robot: Robot) -> np.ndarray:
         """J̇_c q̇ (dim,) (5.4), in the contact axes held fixed (the contact is stationary)."""
         return self._rotation_blocks(robot) @ robot.frame_drift(self.frame)
+
+    def stabilisation(self, robot: Robot) -> np.ndarray:
+        """ẍ_c* (dim,), contact axes: K_p e − K_d ω on the tilt rows (rx, ry) toward ``level``,
+        e the rotation vector from the contact frame to it; zeros without a ``level``."""
+        target = np.zeros(self.dim)
+        if self.level is None:
+            return target
+        kp, kd = self.level_gains
+        R = self.orientation(robot)
+        error = R.T @ pin.log3(np.asarray(self.level) @ R.T)
+        omega = R.T @ robot.frame_velocity(self.frame)[3:]
+        for row, axis in enumerate(ROWS[self.kind]):
+            if axis in (3, 4):
+                target[row] = kp * error[axis - 3] - kd * omega[axis - 3]
+        return target
 
     def normal_row(self) -> int:
         """Index of F_z among this contact's force components."""

@@ -33,3 +33,9 @@ def test_compare_backends_prints_every_case():
     out = _run("compare_backends.py")
     for case in ("puma-hybrid-motion-force", "humanoid-double-support", "humanoid-single-support", "humanoid-ladder"):
         assert case in out
+
+
+def test_a_behaviour_written_in_a_page_squats_and_waves():
+    out = _run("custom_behaviour.py")
+    assert out.startswith("fell: False")
+    assert float(out.split("CoM tracking RMS")[1].split("mm")[0]) < 20.0

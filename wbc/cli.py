@@ -4,16 +4,28 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 
 
 def _print(result: dict, as_json: bool) -> None:
     if as_json:
-        print(json.dumps(result))
+        print(json.dumps(_strict(result), allow_nan=False))
         return
     for key, value in result.items():
         print(f"{key}: {value}")
+
+
+def _strict(value):
+    """``value`` with every non-finite float replaced by None (strict JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: _strict(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -59,13 +71,21 @@ def _compare(args: argparse.Namespace) -> int:
 def _demo(args: argparse.Namespace) -> int:
     from wbc import demo
 
-    options = {"duration": args.duration, "html": args.html, "live": args.live}
-    if args.push is not None:
-        options["push_force"] = args.push
-    if args.name == "stand":
-        result = demo.stand(backend=args.backend, **options)
-    else:
-        result = demo.hold(**options)
+    def progress(message: str) -> None:
+        print(message, file=sys.stderr, flush=True)
+
+    if args.find_limit:
+        if args.name != "stand":
+            raise ValueError("--find-limit searches the standing demo's push limit: use it with 'wbc demo stand'")
+        directions = [args.push_direction] if args.push_direction else sorted(demo.DIRECTIONS)
+        limits = {d: demo.find_push_limit(d, args.backend, args.push_duration, progress=progress) for d in directions}
+        result = {"demo": "stand", "backend": args.backend, "push_duration_s": args.push_duration, "push_limit_N": limits}
+        _print(result, args.json)
+        return 0
+    result = demo.demo(
+        args.name, args.backend, args.duration, args.push or 0.0, args.push_time, args.push_duration,
+        args.push_direction or "x", args.abrupt, args.html, args.live, progress=progress,
+    )
     _print(result, args.json)
     return 1 if result["fell"] else 0
 
@@ -118,18 +138,26 @@ def build_parser() -> argparse.ArgumentParser:
     compare_cmd.add_argument("--json", action="store_true", help="print one JSON object")
     compare_cmd.set_defaults(run=_compare)
 
-    demo = sub.add_parser("demo", help="run a demo in MuJoCo, record it for Meshcat, print its metrics")
-    demo.add_argument(
-        "name", choices=["stand", "hold"],
-        help="stand: the humanoid balancing under the whole-body controller, pushed once; "
-        "hold: the model check (joint PD), pushed once",
+    demo = sub.add_parser(
+        "demo", help="run a humanoid behaviour in MuJoCo, record it for Meshcat, print its metrics",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
     )
-    demo.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="stand: the back-end")
-    demo.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML recording")
+    demo.add_argument(
+        "name", choices=["stand", "walk", "jump"],
+        help="stand: balance on both feet, pushed; walk: 3.3 m straight then a 90° turn; "
+        "jump: squat, thrust, flight, landing",
+    )
+    demo.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="the whole-body back-end")
+    demo.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML recording (atomically)")
     demo.add_argument("--live", action="store_true", help="show it live in Meshcat (served on 127.0.0.1)")
-    demo.add_argument("--duration", type=float, default=3.0, help="simulated time, s")
-    demo.add_argument("--push", type=float, default=None, help="push on the torso at 1 s, N (stand 60, hold 40)")
-    demo.add_argument("--json", action="store_true", help="print one JSON object")
+    demo.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the behaviour's length + 1 s; stand 3 s)")
+    demo.add_argument("--push", type=float, default=None, help="push the torso with this force, N (default: no push)")
+    demo.add_argument("--push-time", type=float, default=None, help="when the push starts, s (default: stand 1 s, walk mid-way, jump 0.5 s)")
+    demo.add_argument("--push-duration", type=float, default=0.1, help="how long the push lasts, s")
+    demo.add_argument("--push-direction", choices=["x", "y"], default=None, help="x: from behind, y: from the right side (default x; --find-limit: both)")
+    demo.add_argument("--find-limit", action="store_true", help="stand: search the largest push survived (bisection, 10 N)")
+    demo.add_argument("--abrupt", action="store_true", help="switch contacts at once, without the force ramps of Ch. 5.3")
+    demo.add_argument("--json", action="store_true", help="print one strict-JSON object on stdout (progress goes to stderr)")
     demo.set_defaults(run=_demo)
 
     experiment = sub.add_parser("experiment", help="reproduce the thesis's analyses and experiments")

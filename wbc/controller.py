@@ -51,15 +51,34 @@ class Controller:
     """Turns ``stack`` into torques for ``robot`` with the ``backend`` of choice."""
 
     def __init__(
-        self, robot: Robot, stack: Stack, backend: str = "hqp", solver: str = "proxqp", level_metric: str = "euclidean"
+        self,
+        robot: Robot,
+        stack: Stack,
+        backend: str = "hqp",
+        solver: str = "proxqp",
+        level_metric: str = "euclidean",
+        joint_damping: bool = False,
     ):
-        """``solver`` and ``level_metric`` configure the HQP back-end (see ``wbc.hqp.HierarchicalQP``)."""
+        """``solver`` and ``level_metric`` configure the HQP back-end (see ``wbc.hqp.HierarchicalQP``);
+        ``joint_damping`` compensates the description's viscous joint damping (see
+        ``wbc.formulation.build``)."""
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; choose from {BACKENDS}")
         stack.validate(robot)
         self.robot, self.stack, self.backend = robot, stack, backend
         self.hqp = HierarchicalQP(solver, level_metric) if backend == "hqp" else None
+        self.joint_damping = joint_damping
         self._last_tau = np.zeros(robot.k)
+
+    def use(self, stack: Stack) -> None:
+        """Switch to ``stack`` from the next tick (a new contact set or task set: a behaviour's
+        phase change). It is validated first; the HQP forgets its previous active sets."""
+        if stack is self.stack:
+            return
+        stack.validate(self.robot)
+        self.stack = stack
+        if self.hqp is not None:
+            self.hqp.forget()
 
     def tick(self, q: np.ndarray, v: np.ndarray, t: float = 0.0, sensed: Mapping[str, np.ndarray] | None = None) -> Command:
         """The command at state (q, v) and time t (s); ``sensed`` maps compliant contacts to forces."""
@@ -72,7 +91,7 @@ class Controller:
         start = time.perf_counter()
         self.robot.update(q, v)
         updated = time.perf_counter()
-        problem = formulation.build(self.robot, self.stack, sensed)
+        problem = formulation.build(self.robot, self.stack, sensed, self.joint_damping)
         built = time.perf_counter()
         command = self._solve(problem)
         done = time.perf_counter()

@@ -1,197 +1,117 @@
-"""Demos a new user runs first (``wbc demo ...``), each ending with its metrics.
+"""Demos a new user runs first (``wbc demo stand | walk | jump``): a behaviour of
+:mod:`wbc.behaviours` on the humanoid in MuJoCo under either back-end, recorded for Meshcat and
+measured (see :func:`wbc.behaviours.run` for the metrics).
 
-* ``stand``: the humanoid balancing in MuJoCo under the CoM / chest + hip orientation / posture
-  stack (``wbc.stacks.humanoid_standing``), pushed once, with either back-end.
-* ``hold``: the model check — support gravity compensation plus joint PD, no balance controller.
+* ``stand``: balance on both feet (Ch. 5.4.1), pushed once on the torso; ``find_push_limit``
+  searches the largest push it survives.
+* ``walk``: 3.3 m straight in 0.3 m steps, then a 90° left turn while walking (Ch. 5.4.2).
+* ``jump``: squat, thrust, flight, landing and standing (Ch. 5.4.3).
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 import robots
-from wbc.controller import BACKENDS, Controller
-from wbc.sim import Simulation, scene
-from wbc.sim.joint_hold import JointHold
-from wbc.stacks import SOLE, humanoid_standing
+from wbc.behaviours import Push, run
+from wbc.behaviours.jump import Jump
+from wbc.behaviours.stand import Stand
+from wbc.behaviours.walk import Walk
 
-NOSLIP_ITERATIONS = 10
-"""The ground's friction without creep (see ``wbc.sim.Simulation``)."""
-FELL_COM_DROP = 0.25
-"""A CoM more than this far (m) below its start counts as a fall."""
-
-
-def stand(
-    backend: str = "hqp",
-    duration: float = 3.0,
-    push_force: float = 60.0,
-    push_time: float = 1.0,
-    push_duration: float = 0.2,
-    html: str | Path | None = None,
-    live: bool = False,
-    fps: float = 50.0,
-) -> dict:
-    """The humanoid balancing under the standing stack, pushed at ``push_time`` s (see ``_run``)."""
-    if backend not in BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; choose from {BACKENDS}")
-    robot = robots.load("humanoid")
-    q0 = robot.configuration("stand")
-    controller = Controller(robot, humanoid_standing(robot, q0), backend=backend)
-    ticks: list[float] = []
-    warnings: list[str] = []
-
-    def law(q: np.ndarray, v: np.ndarray, t: float) -> np.ndarray:
-        command = controller.tick(q, v, t)
-        ticks.append(command.timings["total"])
-        if command.warning:
-            warnings.append(f"t={t:.3f}s: {command.warning}")
-        return command.tau
-
-    result = _run("stand", robot, q0, law, duration, push_force, push_time, push_duration, html, live, fps)
-    result.update(
-        backend=backend,
-        controller="CoM / chest + hip orientation / posture (wbc.stacks.humanoid_standing)",
-        tick_ms={"median": 1e3 * float(np.median(ticks)), "p90": 1e3 * float(np.percentile(ticks, 90))},
-        warnings=warnings[:5],
-        warnings_total=len(warnings),  # the first five are listed
-    )
-    return result
+DEMOS = ("stand", "walk", "jump")
+DIRECTIONS = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0])}
+"""Push directions: x from behind (the robot faces +x), y from its right side."""
+STAND_DURATION = 3.0
+"""Default length (s) of the standing demo."""
+ANALYTIC_NOTE = (
+    "the analytic back-end is the thesis's closed form: it holds the contacts as equalities and no "
+    "inequality — no unilateral force, friction cone, CoP, torque or joint limit — so what it "
+    "commands may pull on the ground or exceed the motors; the metrics say what happened"
+)
 
 
-def hold(
-    duration: float = 3.0,
-    push_force: float = 40.0,
-    push_time: float = 1.0,
-    push_duration: float = 0.2,
-    html: str | Path | None = None,
-    live: bool = False,
-    fps: float = 50.0,
-) -> dict:
-    """The model check (:class:`JointHold` through the soles), pushed once (see ``_run``)."""
-    robot = robots.load("humanoid")
-    q0 = robot.configuration("stand")
-    hold_law = JointHold(robot, q0, support=("l_sole", "r_sole"))
-    result = _run("hold", robot, q0, lambda q, v, t: hold_law(q, v), duration, push_force, push_time, push_duration, html, live, fps)
-    result["controller"] = "model check: support gravity compensation + joint PD (not a balance controller)"
-    return result
-
-
-def _run(
+def demo(
     name: str,
-    robot: robots.Robot,
-    q0: np.ndarray,
-    law: Callable[[np.ndarray, np.ndarray, float], np.ndarray],
-    duration: float,
-    push_force: float,
-    push_time: float,
-    push_duration: float,
-    html: str | Path | None,
-    live: bool,
-    fps: float,
+    backend: str = "hqp",
+    duration: float | None = None,
+    push: float = 0.0,
+    push_time: float | None = None,
+    push_duration: float = 0.1,
+    push_direction: str = "x",
+    abrupt: bool = False,
+    html: str | Path | None = None,
+    live: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> dict:
-    """Simulate ``law`` on the ground with one push on the torso; record and measure it.
+    """Run the demo ``name`` (see ``DEMOS``) and return its metrics.
 
-    A horizontal ``push_force`` (N, +x) acts for ``push_duration`` s from ``push_time`` s.
-    Returns whether the robot fell, the CoM deviation (largest and final, m) and the simulation
-    speed; writes a Meshcat HTML recording to ``html`` if given; with ``live`` shows the motion
-    as it is simulated in a Meshcat viewer served on 127.0.0.1, open until Enter is pressed.
+    A push of ``push`` N along ``push_direction`` ("x" or "y") acts on the torso for
+    ``push_duration`` s from ``push_time`` s (default: 1 s standing, mid-walk, at the squat).
+    ``abrupt`` switches contacts without the 5.3 force ramps. Bad values raise ``ValueError``
+    naming the option and what is allowed.
     """
-    if not (duration > 0 and push_duration > 0 and fps > 0 and np.isfinite(push_force)):
-        raise ValueError("duration, push_duration and fps must be > 0 and push_force finite")
-    world = scene("ground")
-    sim = Simulation(robot, world, q0=q0, noslip_iterations=NOSLIP_ITERATIONS)
-    robot.update(q0, np.zeros(robot.nv))
-    com0 = robot.com.copy()
-    frame_every = max(1, round(1.0 / (fps * sim.control_period)))
-    recorder = _recorder(robot, world, fps) if html is not None or live else None
-    if live:
-        print(f"live view at {recorder.live()} (127.0.0.1 only)", flush=True)
-    deviation, posture, pushed, steps = 0.0, 0.0, False, 0
-    feet = _FeetWatch(robot, sim)
-    start = time.perf_counter()
-    while sim.t < duration - 1e-9:
-        if not pushed and sim.t >= push_time - 1e-9:
-            sim.push("torso", np.array([push_force, 0.0, 0.0]), push_duration)
-            pushed = True
-        q, v = sim.state()
-        tau = law(q, v, sim.t)
-        deviation = max(deviation, float(np.linalg.norm(robot.com - com0)))
-        feet.observe()
-        posture = max(posture, float(np.abs(q[robot.nq - robot.k :] - q0[robot.nq - robot.k :]).max()))
-        if recorder is not None and steps % frame_every == 0:
-            recorder.add_frame(q)
-        sim.step(tau)
-        steps += 1
-    wall = time.perf_counter() - start
-    robot.update(*sim.state())
-    result = {
-        "demo": name,
-        "push_N": push_force if pushed else 0.0,
-        "push_s": push_duration if pushed else 0.0,
-        "fell": bool(com0[2] - robot.com[2] > FELL_COM_DROP),
-        "com_error_max_m": deviation,
-        "com_error_final_m": float(np.linalg.norm(robot.com - com0)),
-        **feet.metrics(),
-        "posture_error_max_rad": posture,
-        "simulated_s": sim.t,
-        "real_time_factor": sim.t / wall,
-    }
-    if recorder is not None:
-        with recorder:
-            if html is not None:
-                result["html"] = str(recorder.save_html(html))
-            if live:
-                input("press Enter to close the live view")
+    if name not in DEMOS:
+        raise ValueError(f"unknown demo {name!r}; choose from {DEMOS}")
+    if push_direction not in DIRECTIONS:
+        raise ValueError(f"push direction must be one of {sorted(DIRECTIONS)}, got {push_direction!r}")
+    if not (np.isfinite(push) and push >= 0):
+        raise ValueError(f"--push must be a force ≥ 0 N, got {push}")
+    if not push_duration > 0:
+        raise ValueError(f"--push-duration must be > 0 s, got {push_duration}")
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"--duration must be > 0 s, got {duration}")
+    robot = robots.load("humanoid")
+    behaviour = _behaviour(name, robot, duration)
+    length = duration if duration is not None else behaviour.duration + (0.0 if name == "stand" else 1.0)
+    if push_time is None:
+        push_time = {"stand": 1.0, "walk": 0.45 * length, "jump": 0.5}[name]
+    if push > 0 and push_time >= length:
+        raise ValueError(f"the push at {push_time} s would come after the end of the run ({length} s); "
+                         f"lengthen --duration or move --push-time")
+    pushes = [Push(push_time, tuple(push * DIRECTIONS[push_direction]), push_duration)] if push > 0 else []
+    result = run(behaviour, backend, length, pushes, abrupt, html, live, progress=progress)
+    if backend == "analytic":
+        result["backend_note"] = ANALYTIC_NOTE
     return result
 
 
-class _FeetWatch:
-    """The simulated soles: how far they slide, and where their centre of pressure lies.
+def find_push_limit(
+    direction: str,
+    backend: str = "hqp",
+    push_duration: float = 0.1,
+    high: float = 800.0,
+    resolution: float = 10.0,
+    progress: Callable[[str], None] | None = None,
+) -> float:
+    """The largest push (N, to ``resolution``) on the torso along ``direction`` for
+    ``push_duration`` s that the standing humanoid survives: bisection over multiples of
+    ``resolution`` in [0, ``high``] N, one 3 s standing run per trial with the push at 1 s. If it
+    survives ``high`` itself, ``high`` is returned (the search's ceiling, not a limit)."""
 
-    A sole is *loaded* on a tick when the ground carries more than ``LOADED`` of the robot's
-    weight through it; its CoP (from MuJoCo's contact points and forces) is *inside* when it lies
-    at least ``COP_MARGIN`` within the sole's rectangle — on the edge the foot is tipping.
-    """
+    def stands(force: float) -> bool:
+        outcome = demo("stand", backend, STAND_DURATION, force, 1.0, push_duration, direction)
+        if progress is not None:
+            progress(f"push limit {direction}: {force:g} N for {push_duration:g} s: {'fell' if outcome['fell'] else 'stood'}")
+        return not outcome["fell"]
 
-    LOADED = 0.05
-    COP_MARGIN = 1e-3
-    SOLES = {"l_sole": "l_foot", "r_sole": "r_foot"}
-
-    def __init__(self, robot: robots.Robot, sim: Simulation):
-        self.robot, self.sim = robot, sim
-        self.start = {s: robot.frame_placement(s).translation.copy() for s in self.SOLES}
-        self.slide = 0.0
-        self.loaded = self.inside = 0
-        self.weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
-
-    def observe(self) -> None:
-        points = self.sim.contacts()
-        for sole, body in self.SOLES.items():
-            placement = self.robot.frame_placement(sole)
-            shift = placement.translation - self.start[sole]
-            self.slide = max(self.slide, float(np.linalg.norm(shift[:2])))
-            mine = [c for c in points if c.body == body]
-            normal = sum(c.force_world[2] for c in mine)
-            if normal <= self.LOADED * self.weight:
-                continue
-            cop = sum(c.position * c.force_world[2] for c in mine) / normal
-            local = placement.rotation.T @ (cop - placement.translation)
-            self.loaded += 1
-            half = np.array(SOLE) / 2 - self.COP_MARGIN
-            self.inside += bool(np.all(np.abs(local[:2]) <= half))
-
-    def metrics(self) -> dict:
-        return {
-            "sole_slide_max_m": self.slide,
-            "cop_inside_fraction": self.inside / self.loaded if self.loaded else None,
-        }
+    if stands(high):
+        return high
+    survived, fell = 0.0, high
+    while fell - survived > resolution:
+        force = survived + resolution * max(1, int((fell - survived) / resolution) // 2)
+        if stands(force):
+            survived = force
+        else:
+            fell = force
+    return survived
 
 
-def _recorder(robot: robots.Robot, world: tuple, fps: float):
-    from wbc.viz import MeshcatRecorder
-
-    return MeshcatRecorder(robot, world, fps=fps)
+def _behaviour(name: str, robot: robots.Robot, duration: float | None):
+    if name == "stand":
+        return Stand(robot, STAND_DURATION if duration is None else duration)
+    if name == "walk":
+        return Walk(robot)
+    return Jump(robot)

@@ -71,8 +71,13 @@ class TickProblem:
         return self.torque_map @ np.concatenate([qdd, f_c]) + self.torque_offset
 
 
-def build(robot: Robot, stack: Stack, sensed: Mapping[str, np.ndarray] | None = None) -> TickProblem:
+def build(
+    robot: Robot, stack: Stack, sensed: Mapping[str, np.ndarray] | None = None, joint_damping: bool = False
+) -> TickProblem:
     """The tick problem of ``stack`` at the robot's current (updated) state.
+
+    ``joint_damping`` adds the description's viscous joint damping D q̇ (``model.damping``,
+    N·m·s/rad) to b, so that the torques compensate it as a drive's friction compensation does.
 
     ``sensed`` maps a compliant contact's name to its measured force (its ``dim`` components in
     the contact frame, on the environment); a force task on that contact reads its normal
@@ -82,7 +87,7 @@ def build(robot: Robot, stack: Stack, sensed: Mapping[str, np.ndarray] | None = 
     unknown = sorted(set(sensed) - {c.name for c in stack.contacts})
     if unknown:
         raise KeyError(f"sensed forces for unknown contacts {unknown}; contacts: {[c.name for c in stack.contacts]}")
-    b = robot.b.copy()
+    b = robot.b + robot.model.damping * robot.v if joint_damping else robot.b.copy()
     for contact in stack.contacts:
         if contact.rigid or contact.name not in sensed:
             continue
@@ -102,7 +107,7 @@ def build(robot: Robot, stack: Stack, sensed: Mapping[str, np.ndarray] | None = 
         slices[c.name] = slice(start, start + c.dim)
         start += c.dim
     Jc = np.vstack([c.jacobian(robot) for c in rigid]) if rigid else np.zeros((0, robot.nv))
-    drift = np.concatenate([c.drift(robot) for c in rigid]) if rigid else np.zeros(0)
+    drift = np.concatenate([c.drift(robot) - c.stabilisation(robot) for c in rigid]) if rigid else np.zeros(0)
     levels = [[task.rows(robot) for task in level.tasks] for level in stack.levels]
     weights = [np.concatenate([np.full(r.dim, t.weight) for r, t in zip(rows, level.tasks)]) for rows, level in zip(levels, stack.levels)]
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)

@@ -96,3 +96,25 @@ def test_bad_parameters_say_what_is_allowed(kwargs, message):
     args = {"kind": "point", **kwargs}
     with pytest.raises(ValueError, match=message):
         Contact("l_sole", **args)
+
+
+def test_a_level_reference_turns_the_contact_flat_on_its_tilt_rows_only(load_robot, random_state):
+    import pinocchio as pin
+
+    robot = load_robot("humanoid")
+    q, v = random_state(robot)
+    robot.update(q, v)
+    plane = Contact("l_sole", "plane", size=(0.25, 0.11))
+    np.testing.assert_array_equal(plane.stabilisation(robot), np.zeros(6))
+    R = robot.frame_placement("l_sole").rotation
+    plane.level = R  # already there: only the damping of the tilt rate acts
+    omega = R.T @ robot.frame_velocity("l_sole")[3:]
+    kp, kd = plane.level_gains
+    np.testing.assert_allclose(plane.stabilisation(robot), [0, 0, 0, -kd * omega[0], -kd * omega[1], 0], atol=1e-12)
+    plane.level = R @ pin.exp3(np.array([0.02, -0.01, 0.3]))  # tilted and turned, in the contact axes
+    expected = R.T @ pin.log3(plane.level @ R.T)
+    got = plane.stabilisation(robot)
+    np.testing.assert_allclose(got[3:5], kp * expected[:2] - kd * omega[:2], atol=1e-12)
+    assert got[5] == 0.0 and np.all(got[:3] == 0.0)  # yaw and translation rows untouched
+    line = Contact("l_sole", "line", size=(0.0, 0.11), level=plane.level)
+    assert line.stabilisation(robot).shape == (5,) and line.stabilisation(robot)[4] == 0.0  # ry is free on a line

@@ -189,3 +189,36 @@ def test_task_inertia_metric_reproduces_the_closed_form_on_a_level_that_cannot_b
         hqp = Controller(case.robot, copy.deepcopy(case.stack), level_metric="task-inertia").tick(q, v)
         assert analytic.levels[-1].residual > 1.0
         np.testing.assert_allclose(hqp.tau, analytic.tau, atol=1e-8 * np.abs(analytic.tau).max())
+
+
+def test_use_switches_the_stack_and_the_hqp_forgets_its_active_sets(load_robot):
+    from wbc.stacks import humanoid_single_support, humanoid_standing
+
+    robot = load_robot("humanoid")
+    q = robot.configuration("stand")
+    standing = humanoid_standing(robot, q)
+    controller = Controller(robot, standing)
+    controller.tick(q, np.zeros(robot.nv))
+    controller.hqp._memory[0] = (np.zeros(1, bool), np.zeros(1, bool))
+    controller.use(standing)  # the same stack: nothing forgotten
+    assert 0 in controller.hqp._memory
+    single = humanoid_single_support(robot, q)
+    controller.use(single)
+    assert controller.stack is single and controller.hqp._memory == {}
+    command = controller.tick(q, np.zeros(robot.nv))
+    assert list(command.contact_forces) == ["contact:l_sole"]
+    with pytest.raises(KeyError):
+        controller.use(Stack(FrameTask("no_such_frame")))
+    assert controller.stack is single
+
+
+def test_joint_damping_is_compensated_on_request(load_robot, random_state):
+    from wbc import formulation
+
+    robot = load_robot("humanoid")
+    q, v = random_state(robot)
+    robot.update(q, v)
+    stack = Stack(PostureTask())
+    plain, damped = formulation.build(robot, stack), formulation.build(robot, stack, joint_damping=True)
+    np.testing.assert_allclose(damped.b - plain.b, robot.model.damping * v, atol=1e-12)
+    assert np.abs(robot.model.damping[robot.n_virtual :]).min() > 0  # the humanoid's joints have it

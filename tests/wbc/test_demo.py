@@ -1,39 +1,81 @@
-"""wbc demo: the standing demo's metrics and its recording."""
+"""wbc demo: strict JSON on stdout with the metrics, progress on stderr, its recording, bad input."""
 
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 
-import numpy as np
+import pytest
 
+from wbc import demo
 from wbc.cli import main
 
-
-def test_demo_stand_writes_its_recording_and_metrics(tmp_path, capsys):
-    html = tmp_path / "stand.html"
-    assert main(["demo", "stand", "--duration", "1.3", "--html", str(html), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
-    assert result["fell"] is False and result["push_N"] == 60.0
-    assert 0.001 < result["com_error_max_m"] < 0.03
-    assert result["tick_ms"]["median"] > 0
-    # The feet: measured from MuJoCo's contacts over the whole run (the push is at 1 s).
-    assert 0.0 < result["sole_slide_max_m"] < 0.03
-    assert 0.5 < result["cop_inside_fraction"] <= 1.0
-    assert 0.0 < result["posture_error_max_rad"] < 0.5
-    assert result["warnings_total"] == len(result["warnings"]) == 0
-    assert html.stat().st_size > 10_000 and "<html" in html.read_text()[:2000].lower()
+KEYS = {
+    "fell", "steps", "distance_m", "average_speed_mps", "turned_deg", "com_rms_m", "swing_rms_m", "jump_height_m",
+    "cone_violation_fraction", "torque_jump_max", "saturation_ticks", "tick_ms", "real_time_factor",
+}
 
 
-def test_demo_rejects_bad_input(capsys):
-    assert main(["demo", "stand", "--duration", "-1"]) == 2
-    assert "duration" in capsys.readouterr().err
+def _strict(text: str) -> dict:
+    def refuse(constant: str) -> None:
+        raise ValueError(f"non-strict JSON constant {constant}")
+
+    return json.loads(text, parse_constant=refuse)
 
 
-def test_the_posture_error_is_the_largest_over_the_run_not_the_last():
-    """Pushed at 1 s, the joints swing and come back: a longer run's maximum can only be larger
-    (the error at its end, after the recovery, would be smaller than in mid-swing at 1.2 s)."""
-    from wbc import demo
+def test_walk_prints_one_strict_json_object_and_its_progress_on_stderr(tmp_path):
+    html = tmp_path / "walk.html"
+    out = subprocess.run(
+        [sys.executable, "-m", "wbc.cli", "demo", "walk", "--duration", "2.5", "--html", str(html), "--json"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    result = _strict(out.stdout)
+    assert KEYS <= set(result) and set(result["tick_ms"]) == {"median", "p90"}
+    assert result["fell"] is False and result["steps"] == 1  # rest, shift, the first swing: one step made
+    assert out.stderr.count("walk: t =") == 2  # one progress line a simulated second
+    assert html.stat().st_size > 100_000 and result["html"] == str(html)
 
-    whole = demo.stand(duration=2.5, push_force=80.0)["posture_error_max_rad"]
-    swing = demo.stand(duration=1.2, push_force=80.0)["posture_error_max_rad"]
-    assert np.isfinite(whole) and whole >= swing > 0.0
+
+def test_stand_with_a_side_push_reports_it(capsys):
+    assert main(["demo", "stand", "--duration", "1.5", "--push", "100", "--push-direction", "y", "--json"]) == 0
+    result = _strict(capsys.readouterr().out)
+    assert result["fell"] is False and result["steps"] == 0
+    assert result["pushes"] == [{"time_s": 1.0, "force_N": [0.0, 100.0, 0.0], "duration_s": 0.1, "body": "torso"}]
+    assert result["swing_rms_m"] is None and result["warnings_total"] == 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["demo", "stand", "--duration", "-1"], "--duration must be > 0"),
+        (["demo", "stand", "--duration", "2", "--push", "50", "--push-time", "3"], "after the end of the run"),
+        (["demo", "walk", "--find-limit"], "use it with 'wbc demo stand'"),
+        (["demo", "stand", "--push", "-5"], "--push must be a force ≥ 0"),
+        (["demo", "walk", "--html", "/no/such/folder/w.html"], "does not exist"),
+    ],
+)
+def test_bad_input_is_refused_before_simulating(argv, message, capsys):
+    assert main(argv) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_the_push_limit_search_bisects_to_the_resolution(monkeypatch):
+    tried = []
+
+    def fake(name, backend, duration, force, *args, **kwargs):
+        tried.append(force)
+        return {"fell": force > 137.0}
+
+    monkeypatch.setattr(demo, "demo", fake)
+    assert demo.find_push_limit("x", high=400.0, resolution=10.0) == 130.0
+    assert tried[0] == 400.0 and len(tried) <= 7
+    assert demo.find_push_limit("y", high=100.0, resolution=10.0) == 100.0  # the ceiling, said in the docstring
+
+
+@pytest.mark.slow
+def test_the_standing_push_limits_front_and_side(capsys):
+    assert main(["demo", "stand", "--find-limit", "--json"]) == 0
+    limits = _strict(capsys.readouterr().out)["push_limit_N"]
+    assert limits["x"] >= 100 and limits["y"] >= 100

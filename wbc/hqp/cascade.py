@@ -124,6 +124,10 @@ class HierarchicalQP:
         self._memory: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._rows_cache: dict = {}
 
+    def forget(self) -> None:
+        """Drop the previous tick's active sets (call when the stack's structure changes)."""
+        self._memory.clear()
+
     def solve(self, p: TickProblem, stack: Stack) -> QPSolution:
         """Solve the cascade at the tick ``p``; every level reported, every failure named."""
         nv, nf = p.nv, p.nf

@@ -17,6 +17,11 @@ Pinocchio name, e.g. ``torso_0``) and scene object ``o`` is ``/meshcat/scene/<o.
 primitives a shape is drawn with are its children (a capsule is a cylinder and two spheres).
 Lengths are in m, as in the models.
 
+Overlays: ``add_frame(q, arrows={name: (origin, vector)})`` draws arrows (a contact force, a push)
+that appear, move and vanish with the frames, as nodes ``/meshcat/overlay/<name>``; ``add_path``
+draws a static polyline (a CoM or foot path). The camera looks at the middle of the whole
+recorded motion (the scene is shifted so that this point is meshcat's orbit target).
+
 The HTML is produced by a meshcat server (see :mod:`wbc.viz.server`), started on first need and
 listening on 127.0.0.1 only; ``close()`` (or leaving the ``with`` block) ends it.
 """
@@ -60,6 +65,13 @@ REPLY_TIMEOUT = 60.0
 
 Part = tuple[str, mg.Geometry, np.ndarray]
 """One meshcat primitive of a shape: child name, geometry, 4×4 placement in the shape's frame."""
+
+ARROW_RADIUS = 0.012
+"""Radius (m) of an arrow's shaft; its head is twice as wide and 0.08 m long."""
+ARROW_RGBA = (0.85, 0.1, 0.1, 1.0)
+"""Default arrow colour: red, as the thesis draws contact forces."""
+HIDDEN = 1e-6
+"""Scale of an arrow absent from a frame (three.js needs an invertible matrix)."""
 
 _IDENTITY = np.eye(4)
 _Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
@@ -145,6 +157,10 @@ class MeshcatRecorder:
         ]
         self._scene = [(obj, scene_parts(obj), _material(obj.rgba)) for obj in scene]
         self._frames: list[np.ndarray] = []
+        self._arrows: list[dict[str, tuple[np.ndarray, np.ndarray]]] = []
+        self._arrow_colors: dict[str, tuple[float, ...]] = {}
+        self._paths: dict[str, tuple[np.ndarray, tuple[float, ...]]] = {}
+        self._drawn_arrows: set[str] = set()
         self._server: MeshcatServer | None = None
         self._vis: meshcat.Visualizer | None = None
         self._live = False
@@ -166,8 +182,10 @@ class MeshcatRecorder:
         """Playback length (s) of the recorded frames: (n_frames - 1) / fps, 0 if fewer than two."""
         return max(self.n_frames - 1, 0) / self.fps
 
-    def add_frame(self, q: np.ndarray) -> None:
-        """Record the robot at configuration ``q`` (Pinocchio layout, (nq,), rad and m).
+    def add_frame(self, q: np.ndarray, arrows: dict[str, tuple[np.ndarray, np.ndarray]] | None = None) -> None:
+        """Record the robot at configuration ``q`` (Pinocchio layout, (nq,), rad and m), with
+        ``arrows`` shown in this frame only: name → (origin (3,), vector (3,)), both in m as drawn
+        (scale a force to a length first).
 
         A wrong size, a non-finite entry or a base quaternion that is not of unit norm raises
         ``ValueError`` naming ``q``. With a live viewer open, the viewer moves to ``q`` too.
@@ -180,10 +198,30 @@ class MeshcatRecorder:
             raise ValueError(f"q has non-finite entries at indices {np.flatnonzero(~np.isfinite(q)).tolist()}")
         if not pin.isNormalized(self._model, q, 1e-6):
             raise ValueError("q holds a quaternion that is not of unit norm (normalize it, e.g. pin.normalize)")
+        checked = {}
+        for name, (origin, vector) in (arrows or {}).items():
+            origin, vector = np.asarray(origin, dtype=float), np.asarray(vector, dtype=float)
+            if origin.shape != (3,) or vector.shape != (3,) or not np.all(np.isfinite([*origin, *vector])):
+                raise ValueError(f"arrow {name!r} needs a finite origin and vector of shape (3,), m")
+            checked[name] = (origin, vector)
         self._frames.append(self._placements(q))
+        self._arrows.append(checked)
         if self._vis is not None and self._live:
             with self._talking():
                 self._show(self._vis, self._frames[-1])
+                self._show_arrows(self._vis, checked)
+
+    def style_arrow(self, name: str, rgba: tuple[float, float, float, float]) -> None:
+        """Draw the arrows named ``name`` in colour ``rgba`` (each in [0, 1]) instead of red."""
+        self._arrow_colors[name] = tuple(float(c) for c in rgba)
+
+    def add_path(self, name: str, points: np.ndarray, rgba: tuple[float, float, float, float] = (0.1, 0.7, 0.1, 1.0)) -> None:
+        """Draw the polyline through ``points`` ((n ≥ 2, 3), m, world) as the static node
+        ``/meshcat/overlay/<name>``; a second call with the same name replaces it."""
+        points = np.asarray(points, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2 or not np.all(np.isfinite(points)):
+            raise ValueError(f"path {name!r}: points must be a finite (n ≥ 2, 3) array of m, got shape {points.shape}")
+        self._paths[name] = (points, tuple(float(c) for c in rgba))
 
     def _placements(self, q: np.ndarray) -> np.ndarray:
         """World placements of the robot's geometries at ``q``: (n_geometries, 4, 4), m."""
@@ -191,8 +229,9 @@ class MeshcatRecorder:
         return np.array([placement.homogeneous for placement in self._geom_data.oMg])
 
     def clear(self) -> None:
-        """Forget the recorded frames."""
+        """Forget the recorded frames (and their arrows)."""
         self._frames.clear()
+        self._arrows.clear()
 
     # ---- output ---------------------------------------------------------------------------------
 
@@ -213,7 +252,22 @@ class MeshcatRecorder:
             }
             path = MeshcatPath(("meshcat", self.robot_name, name))
             animation.clips[path] = AnimationClip(tracks, fps=self.fps)
+        for name in self._arrow_names():
+            transforms = [_arrow_pose(arrows.get(name)) for arrows in self._arrows]
+            tracks = {
+                key: AnimationTrack(key, kind, times, [pose[i] for pose in transforms])
+                for i, (key, kind) in enumerate((("position", "vector3"), ("quaternion", "quaternion"), ("scale", "vector3")))
+            }
+            animation.clips[MeshcatPath(("meshcat", "overlay", name))] = AnimationClip(tracks, fps=self.fps)
         return animation
+
+    def _arrow_names(self) -> list[str]:
+        return sorted({name for arrows in self._arrows for name in arrows})
+
+    def _focus(self) -> np.ndarray:
+        """The middle (m, world) of the box holding every recorded geometry origin."""
+        origins = np.concatenate([frame[:, :3, 3] for frame in self._frames]) if self._frames else np.zeros((1, 3))
+        return (origins.min(axis=0) + origins.max(axis=0)) / 2 * np.array([1.0, 1.0, 0.0])
 
     def html(self, loop: bool = True) -> str:
         """The self-contained HTML page playing the recording; ``loop=False`` plays it once.
@@ -225,7 +279,10 @@ class MeshcatRecorder:
         vis = self._visualizer()
         with self._talking():
             self._show(vis, self._frames[0])
-            _aim_camera(vis, self._frames[0])
+            self._draw_overlays(vis)
+            focus = self._focus()
+            vis.set_transform(pin.SE3(np.eye(3), -focus).homogeneous)
+            _aim_camera(vis, np.concatenate([frame[:, :3, 3] for frame in self._frames]) - focus)
             vis.set_animation(animation, play=True, repetitions=math.inf if loop else 1)
             return vis.static_html()
 
@@ -249,7 +306,7 @@ class MeshcatRecorder:
         frame = self._frames[-1] if self._frames else self._placements(pin.neutral(self._model))
         with self._talking():
             self._show(vis, frame)
-            _aim_camera(vis, frame)
+            _aim_camera(vis, frame[:, :3, 3])
         self._live = True
         return vis.url()
 
@@ -284,6 +341,39 @@ class MeshcatRecorder:
             if not np.array_equal(placement, _IDENTITY):
                 node[child].set_transform(placement)
 
+    def _draw_overlays(self, vis: meshcat.Visualizer) -> None:
+        """Create every arrow node (hidden) and draw the paths."""
+        for name in self._arrow_names():
+            self._create_arrow(vis, name)
+        for name, (points, rgba) in self._paths.items():
+            material = mg.LineBasicMaterial(color=_material(rgba).color, linewidth=3)
+            vis["overlay"][name].set_object(mg.Line(mg.PointsGeometry(points.T), material))
+
+    def _create_arrow(self, vis: meshcat.Visualizer, name: str) -> None:
+        if name in self._drawn_arrows:
+            return
+        # Drawn over everything (no depth test, in three.js's later, transparent pass): a contact
+        # force rises from the sole through the leg, which would hide it.
+        plain = _material(self._arrow_colors.get(name, ARROW_RGBA))
+        material = mg.MeshPhongMaterial(color=plain.color, opacity=plain.opacity, transparent=True, depthTest=False)
+        node = vis["overlay"][name]
+        node["shaft"].set_object(mg.Cylinder(1.0, ARROW_RADIUS), material)
+        node["shaft"].set_transform(_translation(0.0, 0.5, 0.0))
+        node["head"].set_object(mg.Cylinder(0.08, radiusTop=0.0, radiusBottom=2 * ARROW_RADIUS), material)
+        node["head"].set_transform(_translation(0.0, 1.0, 0.0))
+        node.set_transform(np.diag([HIDDEN, HIDDEN, HIDDEN, 1.0]))
+        self._drawn_arrows.add(name)
+
+    def _show_arrows(self, vis: meshcat.Visualizer, arrows: dict[str, tuple[np.ndarray, np.ndarray]]) -> None:
+        """Live view: place the arrows of one frame, hide the others."""
+        for name in set(arrows) | self._drawn_arrows:
+            self._create_arrow(vis, name)
+            position, quaternion, scale = _arrow_pose(arrows.get(name))
+            x, y, z, w = quaternion
+            T = pin.SE3(pin.Quaternion(w, x, y, z).matrix(), np.array(position)).homogeneous
+            T[:3, :3] = T[:3, :3] @ np.diag(scale)
+            vis["overlay"][name].set_transform(T)
+
     def _show(self, vis: meshcat.Visualizer, frame: np.ndarray) -> None:
         """Place the robot's geometry nodes at one frame ((n_geometries, 4, 4) placements, m)."""
         for (name, _, _), placement in zip(self._geometries, frame, strict=True):
@@ -306,6 +396,7 @@ class MeshcatRecorder:
         if self._vis is not None:
             self._vis.window.zmq_socket.close(linger=0)
             self._vis = None
+            self._drawn_arrows.clear()
         if self._server is not None:
             self._server.close()
             self._server = None
@@ -324,17 +415,28 @@ class MeshcatRecorder:
         )
 
 
-def _aim_camera(vis: meshcat.Visualizer, frame: np.ndarray) -> None:
-    """Place meshcat's default camera so that it frames the robot of ``frame`` ((n, 4, 4), m).
+def _aim_camera(vis: meshcat.Visualizer, points: np.ndarray) -> None:
+    """Place meshcat's default camera so that it frames ``points`` ((n, 3) m, as drawn).
 
-    meshcat 0.3.2's orbit controls always look at the world origin (there is no command to move
-    their target), so the camera goes ``CAMERA_DISTANCE`` times the robot's reach (the farthest
-    geometry origin from the world origin, at least 0.5 m) along ``CAMERA_DIRECTION``. meshcat
-    takes the position in its y-up camera frame, where world (x, y, z) is (x, z, -y).
+    meshcat 0.3.2's orbit controls always look at the drawn origin (there is no command to move
+    their target), so the camera goes ``CAMERA_DISTANCE`` times the reach (the farthest point
+    from the origin, at least 0.5 m) along ``CAMERA_DIRECTION``. meshcat takes the position in
+    its y-up camera frame, where world (x, y, z) is (x, z, -y).
     """
-    reach = max(0.5, *np.linalg.norm(frame[:, :3, 3], axis=1))
+    reach = max(0.5, *np.linalg.norm(points, axis=1))
     x, y, z = CAMERA_DISTANCE * reach * CAMERA_DIRECTION
     vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+
+
+def _arrow_pose(arrow: tuple[np.ndarray, np.ndarray] | None) -> tuple[list[float], list[float], list[float]]:
+    """(position, quaternion (x, y, z, w), scale) of an arrow node whose unit arrow points along
+    its y axis: placed at the origin, turned onto the vector and stretched to its length."""
+    if arrow is None or np.linalg.norm(arrow[1]) < 1e-9:
+        return [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], [HIDDEN] * 3
+    origin, vector = arrow
+    length = float(np.linalg.norm(vector))
+    rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 1.0, 0.0]), vector / length)
+    return origin.tolist(), rotation.coeffs().tolist(), [1.0, length, 1.0]
 
 
 def _write_atomically(path: Path, text: str) -> None:

@@ -1,0 +1,35 @@
+"""Standing through pushes and jumping in MuJoCo under the HQP (Ch. 5.4.1, 5.4.3)."""
+
+from __future__ import annotations
+
+import pytest
+
+import robots
+from wbc.behaviours import Push, run
+from wbc.behaviours.jump import Jump
+from wbc.behaviours.stand import Stand
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return robots.load("humanoid")
+
+
+@pytest.mark.parametrize("force", [(100.0, 0.0, 0.0), (0.0, 100.0, 0.0)], ids=["front", "side"])
+def test_standing_survives_a_100_newton_push(robot, force):
+    result = run(Stand(robot, 2.5), pushes=[Push(1.0, force, 0.1)])
+    assert result["fell"] is False
+    assert result["pushes"] == [{"time_s": 1.0, "force_N": list(force), "duration_s": 0.1, "body": "torso"}]
+
+
+def test_a_push_that_topples_the_robot_is_reported_as_a_fall(robot):
+    result = run(Stand(robot, 2.5), pushes=[Push(1.0, (900.0, 0.0, 0.0), 0.1)])
+    assert result["fell"] is True and 1.0 < result["fell_at_s"] < 2.5
+
+
+def test_the_jump_leaves_the_ground_lands_and_stands(robot):
+    result = run(Jump(robot))
+    assert result["fell"] is False
+    assert result["jump_height_m"] >= 0.08
+    assert result["phase_overruns"] == []
+    assert result["simulated_s"] >= 2.0 + 2.0  # landing, then 2 s standing

@@ -1,0 +1,77 @@
+"""The humanoid's operational-space coordinates shared by the locomotion behaviours (Ch. 5.4.2):
+the CoM, each sole, the hip, chest and head orientations, the arms and the whole posture, and
+the soles as plane contacts.
+
+The orientations use moderate gains and share their level with a light arm posture, so that the
+arms stay compliant (5.4.2) without being swung against their torque limits to serve the
+orientations; the posture, lowest, uses low gains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from robots import Robot
+from tasks.contact import Contact
+from tasks.motion import CoMTask, FrameTask, PostureTask
+from wbc.behaviours.gait import SIDES
+from wbc.stacks import feet
+
+SOLES = {"left": "l_sole", "right": "r_sole"}
+"""The humanoid's sole frames by side."""
+ARM_PREFIXES = ("l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist")
+SOLE_GAINS = (900.0, 60.0)
+"""K_p (1/s²), K_d (1/s) of a sole in the air: stiff, so that it lands where and as flat as
+planned (with 400, 40 a 0.3 m step landed 3.8 mm high and 0.03 rad toe-up, heel first)."""
+ARM_WEIGHT = 0.1
+"""Weight of the arms' posture beside the orientations (measured on the 0.34 m/s walk: without
+it, the orientation level swung the arms to their torque limits on 590 ticks to cancel the legs'
+angular momentum, and the largest torque step was 197 N·m; with it, none and 5.6 N·m)."""
+
+
+def yaw_rotation(angle: float) -> np.ndarray:
+    """Rotation by ``angle`` rad about the world z axis."""
+    return pin.utils.rpyToMatrix(0.0, 0.0, angle)
+
+
+def yaw_of(R: np.ndarray) -> float:
+    """The heading (rad) of a rotation matrix: the angle of its x axis in the ground plane."""
+    return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+class HumanoidTasks:
+    """The tasks and contacts of a humanoid standing at ``q0`` (references at ``q0``)."""
+
+    def __init__(self, robot: Robot, q0: np.ndarray):
+        robot.update(q0, np.zeros(robot.nv))
+        self.robot = robot
+        self.com = CoMTask(robot.com.copy(), kp=60.0, kd=15.0)
+        self.soles = {
+            side: FrameTask(SOLES[side], robot.frame_placement(SOLES[side]).copy(), kp=SOLE_GAINS[0], kd=SOLE_GAINS[1], name=f"{side}-sole")
+            for side in SIDES
+        }
+        self.orientations = [
+            FrameTask(frame, axes=("rx", "ry", "rz"), kp=kp, kd=kd, name=name)
+            for frame, name, kp, kd in (("pelvis", "hip", 100.0, 20.0), ("torso", "chest", 100.0, 20.0), ("head", "head", 30.0, 10.0))
+        ]
+        self.upright = {t.name: robot.frame_placement(t.frame).rotation.copy() for t in self.orientations}
+        joints = q0[robot.nq - robot.k :]
+        arms = [j for j in robot.actuated_joints if j.startswith(ARM_PREFIXES)]
+        self.arms = PostureTask(
+            np.array([joints[robot.actuated_joints.index(j)] for j in arms]), joints=arms, kp=30.0, kd=10.0, weight=ARM_WEIGHT, name="arms"
+        )
+        self.posture = PostureTask(joints.copy(), kp=30.0, kd=10.0)
+        self.contacts: dict[str, Contact] = dict(zip(SIDES, feet(SOLES["left"], SOLES["right"])))
+
+    def face(self, heading: float, rate: float = 0.0) -> None:
+        """Turn the hip, chest and head references to ``heading`` rad, turning at ``rate`` rad/s."""
+        for task in self.orientations:
+            task.target = pin.SE3(yaw_rotation(heading) @ self.upright[task.name], np.zeros(3))
+            task.velocity = np.array([0.0, 0.0, 0.0, 0.0, 0.0, rate])
+
+    def level_soles(self, held: tuple[str, ...]) -> None:
+        """Ask each held sole contact to lie flat, at its present heading (Contact.level)."""
+        for contact in self.contacts.values():
+            if contact.name in held:
+                contact.level = yaw_rotation(yaw_of(self.robot.frame_placement(contact.frame).rotation))
