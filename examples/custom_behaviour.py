@@ -36,7 +36,7 @@ class SquatAndWave(Behaviour):
             robot, q0, list(self.body.contacts.values()),
             [[self.body.com], [self.hand, *self.body.orientations], [self.body.posture]],
             [Phase("squat", 1.5, feet), Phase("wave", 3.0, feet, tasks=("hand",))],
-            optional=["hand"],
+            optional=["hand"], surfaces=self.body.surfaces,
         )
 
     def references(self, phase: Phase, s: float, t: float) -> None:

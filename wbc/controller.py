@@ -121,4 +121,17 @@ class Controller:
             for i, r in enumerate(solution.task_residuals)
         ]
         forces = {c.name: solution.f_c[s] for c, s in zip(p.contacts, p.contact_slices.values())}
-        return Command(solution.gamma_k, solution.qdd, forces, reports)
+        return Command(solution.gamma_k, solution.qdd, forces, reports, warning=self._limits_broken(solution.gamma_k))
+
+    def _limits_broken(self, tau: np.ndarray) -> str:
+        """The closed form holds no inequality: name the torque limits its command breaks."""
+        limits = self.stack.torque_limits
+        if limits is None:
+            return ""
+        excess = np.abs(tau) - limits.bounds(self.robot)
+        broken = np.flatnonzero(excess > 1e-9)
+        if broken.size == 0:
+            return ""
+        worst = broken[np.argsort(-excess[broken])][:3]
+        names = ", ".join(f"{self.robot.actuated_joints[i]} by {excess[i]:.3g}" for i in worst)
+        return f"analytic: the closed form breaks {broken.size} torque limits (it holds no inequality): {names}"

@@ -222,3 +222,17 @@ def test_joint_damping_is_compensated_on_request(load_robot, random_state):
     plain, damped = formulation.build(robot, stack), formulation.build(robot, stack, joint_damping=True)
     np.testing.assert_allclose(damped.b - plain.b, robot.model.damping * v, atol=1e-12)
     assert np.abs(robot.model.damping[robot.n_virtual :]).min() > 0  # the humanoid's joints have it
+
+
+def test_the_closed_form_says_when_it_breaks_a_torque_limit(load_robot):
+    robot = load_robot("puma560", "probe")
+    q = robot.configuration("probe_above")
+    robot.update(q, np.zeros(robot.nv))
+    target = robot.frame_placement("probe_tip").copy()
+    target.translation += np.array([0.0, 0.0, 0.3])
+    stack = Stack(FrameTask("probe_tip", target, kp=2000.0), limits=[TorqueLimits(scale=0.5)])
+    command = Controller(robot, stack, backend="analytic").tick(q, np.zeros(robot.nv))
+    assert np.any(np.abs(command.tau) > 0.5 * robot.limits.tau_max)
+    assert "breaks" in command.warning and "torque limits" in command.warning
+    holding = Stack(FrameTask("probe_tip", robot.frame_placement("probe_tip").copy()), limits=[TorqueLimits()])
+    assert Controller(robot, holding, backend="analytic").tick(q, np.zeros(robot.nv)).warning == ""

@@ -12,7 +12,7 @@ measure the difference.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,7 +74,9 @@ class Behaviour:
     ``levels`` is the whole hierarchy, highest first; tasks named in ``optional`` are on only in
     the phases that list them. ``ramp`` is how long (s) a made contact's force bound takes to
     rise; ``ramp_force`` (N) the bound ramps go between and zero (default: 1.5 × the robot's
-    weight). Subclasses set the references in :meth:`references`.
+    weight). ``surfaces`` gives the physical extent (l_x, l_y) m of a contact's surface where it
+    is larger than the CoP region the controller is allowed (the runner measures the simulated
+    CoP against it). Subclasses set the references in :meth:`references`.
     """
 
     name = "behaviour"
@@ -91,6 +93,7 @@ class Behaviour:
         limits: Sequence[TorqueLimits | JointLimits] = (TorqueLimits(), JointLimits()),
         ramp: float = 0.1,
         ramp_force: float | None = None,
+        surfaces: Mapping[str, tuple[float, float]] | None = None,
     ):
         self.robot, self.q0 = robot, np.asarray(q0, dtype=float).copy()
         self.contacts = {c.name: c for c in contacts}
@@ -105,6 +108,7 @@ class Behaviour:
         self._f_max = {name: c.f_max for name, c in self.contacts.items()}
         self._size = {name: tuple(c.size) for name, c in self.contacts.items()}
         self._stacks: dict[tuple, Stack] = {}
+        self._surfaces = dict(surfaces or {})
         unknown = sorted({n for p in self.phases for n in p.contacts if n not in self.contacts})
         unknown += sorted({n for p in self.phases for n in p.tasks if n not in self.optional})
         if unknown or not self.phases:
@@ -115,6 +119,10 @@ class Behaviour:
     def duration(self) -> float:
         """The schedule's length if every phase runs its full duration, s."""
         return float(sum(p.duration for p in self.phases))
+
+    def surface(self, contact: str) -> tuple[float, float]:
+        """The physical extent (l_x, l_y) m of a contact's surface (default: its CoP region)."""
+        return self._surfaces.get(contact, self._size[contact])
 
     def references(self, phase: Phase, s: float, t: float) -> None:
         """Set the tasks' references for time t (s) of the behaviour, s (s) into ``phase``."""

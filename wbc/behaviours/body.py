@@ -16,7 +16,7 @@ from robots import Robot
 from tasks.contact import Contact
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from wbc.behaviours.gait import SIDES
-from wbc.stacks import feet
+from wbc.stacks import SOLE, feet
 
 SOLES = {"left": "l_sole", "right": "r_sole"}
 """The humanoid's sole frames by side."""
@@ -63,6 +63,8 @@ class HumanoidTasks:
         )
         self.posture = PostureTask(joints.copy(), kp=30.0, kd=10.0)
         self.contacts: dict[str, Contact] = dict(zip(SIDES, feet(SOLES["left"], SOLES["right"])))
+        # The whole soles: the contacts' CoP regions are ``wbc.stacks.SUPPORT`` of them.
+        self.surfaces = {c.name: SOLE for c in self.contacts.values()}
 
     def face(self, heading: float, rate: float = 0.0) -> None:
         """Turn the hip, chest and head references to ``heading`` rad, turning at ``rate`` rad/s."""

@@ -105,7 +105,7 @@ class Jump(Behaviour):
         super().__init__(
             robot, q0, list(body.contacts.values()),
             [[body.com, hip, *body.soles.values()], [*others, body.arms], [body.posture]],
-            phases, optional=["com", *soles], ramp=0.1, ramp_force=2.5 * weight,
+            phases, optional=["com", *soles], ramp=0.1, ramp_force=2.5 * weight, surfaces=body.surfaces,
         )
         self._touchdown: tuple[np.ndarray, np.ndarray] | None = None
 

@@ -160,6 +160,9 @@ class Metrics:
       sole's edge (the foot tipping);
     * ``torque_jump_max`` (and where): the largest tick-to-tick change of any commanded torque,
       N·m; ``saturation_ticks`` (and ``saturated_joints``): ticks with a torque at its limit;
+    * ``contact_slide_max_m``: the farthest a contact frame moved along its surface while held
+      (from where it was when its phase made it); ``posture_error_max_rad``: the largest joint
+      deviation from the starting configuration ``q0`` (for walking, large by design);
     * ``tick_ms`` median and p90 of ``Controller.tick``, ``real_time_factor`` simulated over wall
       time, the HQP's stage counts, the phases entered and any that overran, and the first five
       warnings of ``Command.warning`` with their total.
@@ -172,7 +175,7 @@ class Metrics:
         self.com0 = robot.com.copy()
         self.weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
         self.contact_bodies = {name: body_of(robot, c.frame) for name, c in behaviour.contacts.items()}
-        self.soles = {name: _sole_size(c) for name, c in behaviour.contacts.items()}
+        self.soles = {name: behaviour.surface(name) for name in behaviour.contacts}
         self.contact_frames = {c.frame for c in behaviour.contacts.values()}
         self.robot_bodies = {robot.model.frames[i].name for i in range(len(robot.model.frames))
                              if robot.model.frames[i].type == pin.FrameType.BODY}
@@ -184,6 +187,8 @@ class Metrics:
         self.torque_jump, self._last_tau = 0.0, None
         self.torque_jump_where: tuple[float, str, str] | None = None
         self.lowest_max = 0.0
+        self.posture_error = self.slide = 0.0
+        self._held_at: dict[str, np.ndarray] = {}
         self.warnings: list[str] = []
         self.pushes: list = []
         self.fell_at: float | None = None
@@ -214,7 +219,7 @@ class Metrics:
         if at_limit.any():
             self.saturated += 1
             self.saturated_joints.update(self.robot.actuated_joints[i] for i in np.flatnonzero(at_limit))
-        active = {t.name for level in controller_levels(self.behaviour, phase) for t in level}
+        active = {t.name for level in self.behaviour.stack(phase).levels for t in level.tasks}
         for name, task in self.behaviour.tasks.items():
             if name not in active or task.target is None:
                 continue
@@ -228,6 +233,15 @@ class Metrics:
         self._cones()
         lowest = min(self._lowest_point(c.frame, self.soles[c.name]) for c in self.behaviour.contacts.values())
         self.lowest_max = max(self.lowest_max, lowest)
+        joints = robot.q[robot.nq - robot.k :] - self.behaviour.q0[robot.nq - robot.k :]
+        self.posture_error = max(self.posture_error, float(np.abs(joints).max()))
+        for name in self.behaviour.contacts:
+            if name not in phase.contacts:
+                self._held_at.pop(name, None)
+                continue
+            where = robot.frame_placement(self.behaviour.contacts[name].frame).translation[:2]
+            start = self._held_at.setdefault(name, where.copy())
+            self.slide = max(self.slide, float(np.linalg.norm(where - start)))
         self.com_path.append(robot.com.copy())
         for name, c in self.behaviour.contacts.items():
             self.foot_paths[name].append(robot.frame_placement(c.frame).translation.copy())
@@ -324,6 +338,8 @@ class Metrics:
             "cone_violation_fraction": self.cone_ticks / self.loaded_ticks if self.loaded_ticks else 0.0,
             "torque_jump_max": self.torque_jump,
             "torque_jump_at": None if self.torque_jump_where is None else dict(zip(("time_s", "joint", "phase"), self.torque_jump_where)),
+            "contact_slide_max_m": self.slide,
+            "posture_error_max_rad": self.posture_error,
             "saturation_ticks": self.saturated,
             "saturated_joints": dict(self.saturated_joints),
             "pushes": [{"time_s": p.time, "force_N": list(p.force), "duration_s": p.duration, "body": p.body} for p in self.pushes],
@@ -338,17 +354,6 @@ class Metrics:
         }
 
 
-def controller_levels(behaviour: Behaviour, phase) -> list:
-    return [level.tasks for level in behaviour.stack(phase).levels]
-
-
-def _sole_size(contact) -> tuple[float, float]:
-    """The physical sole of a plane contact (the controller's ``size`` is the support fraction of it)."""
-    from wbc.stacks import SOLE, SUPPORT
-
-    return SOLE if np.allclose(contact.size, (SOLE[0] * SUPPORT, SOLE[1] * SUPPORT)) else contact.size
-
-
 def _yaw(R: np.ndarray) -> float:
     return float(np.arctan2(R[1, 0], R[0, 0]))
 
@@ -356,9 +361,9 @@ def _yaw(R: np.ndarray) -> float:
 def _check_writable(path: Path) -> None:
     """Fail before the simulation, not after it, when the recording cannot be written."""
     if path.is_dir():
-        raise ValueError(f"--html {path}: is a folder; give a file name such as walk.html")
+        raise ValueError(f"html {path}: is a folder; give a file name such as walk.html")
     if not path.parent.exists():
-        raise ValueError(f"--html {path}: the folder {path.parent} does not exist")
+        raise ValueError(f"html {path}: the folder {path.parent} does not exist")
 
 
 def _stderr(message: str) -> None:

@@ -22,7 +22,7 @@ class Stand(Behaviour):
         super().__init__(
             robot, q0, list(body.contacts.values()),
             [[body.com], [*body.orientations, body.arms], [body.posture]],
-            [Phase("stand", duration, both)],
+            [Phase("stand", duration, both)], surfaces=body.surfaces,
         )
 
     def references(self, phase: Phase, s: float, t: float) -> None:

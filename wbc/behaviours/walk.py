@@ -79,7 +79,7 @@ class Walk(Behaviour):
         super().__init__(
             robot, q0, list(body.contacts.values()),
             [[body.com, *body.soles.values()], [*body.orientations, body.arms], [body.posture]],
-            phases, optional=[t.name for t in body.soles.values()], ramp=double,
+            phases, optional=[t.name for t in body.soles.values()], ramp=double, surfaces=body.surfaces,
         )
 
     def references(self, phase: Phase, s: float, t: float) -> None:

@@ -56,9 +56,10 @@ PLANE_THICKNESS = 0.01
 """Thickness (m) of the box a scene plane is drawn as; its top face is the plane."""
 INFINITE_PLANE_HALF_SIZE = 10.0
 """Half size (m) drawn for a MuJoCo plane of size 0 (infinite) along an axis."""
-CAMERA_DIRECTION = np.array([1.0, 0.6, 0.3]) / np.linalg.norm([1.0, 0.6, 0.3])
-"""Unit vector, world frame, from the world origin to the camera (in front, to the left, above)."""
-CAMERA_DISTANCE = 2.2
+CAMERA_DIRECTION = np.array([0.6, -1.0, 0.45]) / np.linalg.norm([0.6, -1.0, 0.45])
+"""Unit vector, world frame, from the focus to the camera: in front of the robot (which faces
++x), to its right and above, so that a walk along x is seen from the side."""
+CAMERA_DISTANCE = 1.8
 """Camera distance from the world origin in units of the robot's reach (m per m)."""
 REPLY_TIMEOUT = 60.0
 """Longest wait (s) for the meshcat server to answer one command before giving up."""
