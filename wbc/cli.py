@@ -138,22 +138,19 @@ def build_parser() -> argparse.ArgumentParser:
     compare_cmd.add_argument("--json", action="store_true", help="print one JSON object")
     compare_cmd.set_defaults(run=_compare)
 
-    demo = sub.add_parser(
-        "demo", help="run a humanoid behaviour in MuJoCo, record it for Meshcat, print its metrics",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
+    demo = sub.add_parser("demo", help="run a humanoid behaviour in MuJoCo, record it for Meshcat, print its metrics")
     demo.add_argument(
         "name", choices=["stand", "walk", "jump"],
         help="stand: balance on both feet, pushed; walk: 3.3 m straight then a 90° turn; "
         "jump: squat, thrust, flight, landing",
     )
-    demo.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="the whole-body back-end")
+    demo.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="the whole-body back-end (default hqp)")
     demo.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML recording (atomically)")
     demo.add_argument("--live", action="store_true", help="show it live in Meshcat (served on 127.0.0.1)")
     demo.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the behaviour's length + 1 s; stand 3 s)")
     demo.add_argument("--push", type=float, default=None, help="push the torso with this force, N (default: no push)")
     demo.add_argument("--push-time", type=float, default=None, help="when the push starts, s (default: stand 1 s, walk mid-way, jump 0.5 s)")
-    demo.add_argument("--push-duration", type=float, default=0.1, help="how long the push lasts, s")
+    demo.add_argument("--push-duration", type=float, default=0.1, help="how long the push lasts, s (default 0.1)")
     demo.add_argument("--push-direction", choices=["x", "y"], default=None, help="x: from behind, y: from the right side (default x; --find-limit: both)")
     demo.add_argument("--find-limit", action="store_true", help="stand: search the largest push survived (bisection, 10 N)")
     demo.add_argument("--abrupt", action="store_true", help="switch contacts at once, without the force ramps of Ch. 5.3")

@@ -19,9 +19,10 @@ SOLE = (0.25, 0.11)
 
 SUPPORT = 0.8
 """Fraction of the sole the controller lets the CoP use. The simulated sole is a soft contact:
-with the CoP held at its very edge the foot starts to roll, then slides (measured, ``wbc demo
-stand --push 100 --json``: with the full sole 0.107 m of slide and the CoP inside on 83 % of
-loaded ticks; with 80 % of it 0.045 m and 87 %)."""
+with the CoP held at its very edge the foot starts to roll, then slides (measured on the earlier
+standing demo, this module's ``humanoid_standing`` pushed with 100 N for 0.2 s: with the full
+sole 0.107 m of slide and the CoP inside on 83 % of loaded ticks; with 80 % of it 0.045 m and
+87 %)."""
 
 
 def feet(*frames: str, mu: float = 0.8, support: float = SUPPORT) -> list[Contact]:

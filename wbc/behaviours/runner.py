@@ -135,10 +135,11 @@ def run(
             metrics.draw_paths(recorder)
             if html is not None:
                 result["html"] = str(recorder.save_html(html))
-            if live:
+            if live and sys.stdin.isatty():
                 (progress or _stderr)("live view: the run is over; press Enter to close it")
-                if sys.stdin.isatty():
-                    input()
+                input()
+            elif live:
+                (progress or _stderr)("live view: the run is over; closing it (stdin is not a terminal)")
     return result
 
 
