@@ -33,3 +33,20 @@ def test_the_jump_leaves_the_ground_lands_and_stands(robot):
     assert result["jump_height_m"] >= 0.08
     assert result["phase_overruns"] == []
     assert result["simulated_s"] >= 2.0 + 2.0  # landing, then 2 s standing
+
+
+def test_the_recording_draws_the_push_and_the_contact_forces_while_they_act(robot, tmp_path):
+    import base64
+    import re
+
+    import umsgpack
+
+    html = tmp_path / "pushed.html"
+    run(Stand(robot, 1.3), pushes=[Push(1.0, (100.0, 0.0, 0.0), 0.1)], html=html)
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html.read_text())
+    (animation,) = [c for c in map(lambda b: umsgpack.unpackb(base64.b64decode(b)), blobs) if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in animation["animations"]}
+    assert {"/meshcat/overlay/push:0", "/meshcat/overlay/force:l_foot", "/meshcat/overlay/force:r_foot"} <= set(clips)
+    scale = next(t for t in clips["/meshcat/overlay/push:0"]["tracks"] if t["name"] == ".scale")
+    shown = [k["time"] for k in scale["keys"] if k["value"][1] > 0.1]  # frames at 50 fps
+    assert min(shown) == 50 and max(shown) <= 55  # from 1.0 s, for 0.1 s
