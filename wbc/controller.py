@@ -9,7 +9,7 @@ torque the controller returns the previous command (or, before any, zero) and sa
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -80,22 +80,38 @@ class Controller:
         if self.hqp is not None:
             self.hqp.forget()
 
-    def tick(self, q: np.ndarray, v: np.ndarray, t: float = 0.0, sensed: Mapping[str, np.ndarray] | None = None) -> Command:
-        """The command at state (q, v) and time t (s); ``sensed`` maps compliant contacts to forces."""
+    def tick(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        t: float = 0.0,
+        sensed: Mapping[str, np.ndarray] | None = None,
+        prepare: Callable[[Robot], None] | None = None,
+    ) -> Command:
+        """The command at state (q, v) and time t (s); ``sensed`` maps compliant contacts to forces.
+
+        ``prepare(robot)`` runs once the robot is updated and before any row is built: a
+        behaviour steps there (its schedule, its stack by :meth:`use`, its references), reading
+        this tick's kinematics without a second update. Its time is ``timings["prepare"]``, not
+        part of ``timings["total"]`` (the controller's own)."""
         # Small dense algebra is fastest on one thread; BLAS's default threading made a 0.9 ms
         # tick 15 ms on a loaded 2-core machine and runs non-repeatable.
         with _THREADS.limit(limits=1):
-            return self._tick(q, v, sensed)
+            return self._tick(q, v, sensed, prepare)
 
-    def _tick(self, q: np.ndarray, v: np.ndarray, sensed: Mapping[str, np.ndarray] | None) -> Command:
+    def _tick(self, q, v, sensed: Mapping[str, np.ndarray] | None, prepare: Callable[[Robot], None] | None) -> Command:
         start = time.perf_counter()
         self.robot.update(q, v)
         updated = time.perf_counter()
+        if prepare is not None:
+            prepare(self.robot)
+        prepared = time.perf_counter()
         problem = formulation.build(self.robot, self.stack, sensed, self.joint_damping)
         built = time.perf_counter()
         command = self._solve(problem)
         done = time.perf_counter()
-        command.timings = {"update": updated - start, "rows": built - updated, "solve": done - built, "total": done - start}
+        own = done - start - (prepared - updated)
+        command.timings = {"update": updated - start, "prepare": prepared - updated, "rows": built - prepared, "solve": done - built, "total": own}
         if not np.all(np.isfinite(command.tau)):
             command.warning = f"{self.backend} returned a non-finite torque; holding the previous command. {command.warning}"
             command.tau = self._last_tau.copy()

@@ -236,3 +236,24 @@ def test_the_closed_form_says_when_it_breaks_a_torque_limit(load_robot):
     assert "breaks" in command.warning and "torque limits" in command.warning
     holding = Stack(FrameTask("probe_tip", robot.frame_placement("probe_tip").copy()), limits=[TorqueLimits()])
     assert Controller(robot, holding, backend="analytic").tick(q, np.zeros(robot.nv)).warning == ""
+
+
+def test_prepare_runs_between_the_update_and_the_rows(load_robot):
+    from wbc.stacks import humanoid_single_support, humanoid_standing
+
+    robot = load_robot("humanoid")
+    q = robot.configuration("stand")
+    controller = Controller(robot, humanoid_standing(robot, q))
+    single = humanoid_single_support(robot, q)
+    seen = []
+
+    def prepare(r):
+        seen.append(r.q.copy())  # already at this tick's state
+        controller.use(single)  # and the stack it switches to is the one solved
+
+    moved = q.copy()
+    moved[7] += 0.01
+    command = controller.tick(moved, np.zeros(robot.nv), prepare=prepare)
+    assert len(seen) == 1 and np.array_equal(seen[0], moved)
+    assert list(command.contact_forces) == ["contact:l_sole"]
+    assert command.timings["prepare"] >= 0 and command.timings["total"] > 0

@@ -1,9 +1,10 @@
 """One runner for every behaviour: step it in MuJoCo under the :class:`Controller`, record it for
 Meshcat, and measure it.
 
-Each tick: read the simulator's state and which bodies touch the world; advance the behaviour's
-schedule (a phase change hands the controller the phase's stack); ramp the contacts' force
-bounds (5.3); set the references; ``Controller.tick``; apply the torques. Pushes act on a body for
+Each tick: read the simulator's state and which bodies touch the world; ``Controller.tick``,
+which updates the robot once and then lets the behaviour advance its schedule (a phase change
+hands the controller the phase's stack), ramp the contacts' force bounds (5.3) and set the
+references, before it builds the rows and solves; apply the torques. Pushes act on a body for
 a set time. The metrics are measured from the simulation, not taken from the plan.
 """
 
@@ -105,19 +106,25 @@ def run(
     ticks = 0
     start = time.perf_counter()
     next_report = 1.0
+    phase = schedule.phase
     while sim.t < duration - 1e-9:
         q, v = sim.state()
         touching = metrics.touching()
-        robot.update(q, v)
-        phase, s = schedule.advance(Sensed(sim.t, robot, touching))
-        controller.use(behaviour.stack(phase))
-        behaviour.bound_contacts(phase, s, abrupt)
-        behaviour.references(phase, s, sim.t)
+
+        def step_behaviour(robot: Robot) -> None:
+            # Run by the controller between its robot update and its rows: the schedule, the
+            # phase's stack, the force bounds and the references all read this tick's state.
+            nonlocal phase
+            phase, s = schedule.advance(Sensed(sim.t, robot, touching))
+            controller.use(behaviour.stack(phase))
+            behaviour.bound_contacts(phase, s, abrupt)
+            behaviour.references(phase, s, sim.t)
+
         while pending and sim.t >= pending[0].time - 1e-9:
             p = pending.pop(0)
             sim.push(p.body, np.array(p.force, dtype=float), p.duration)
             metrics.pushes.append(p)
-        command = controller.tick(q, v, sim.t)
+        command = controller.tick(q, v, sim.t, prepare=step_behaviour)
         metrics.observe(phase, command, touching)
         if recorder is not None and ticks % frame_every == 0:
             recorder.add_frame(q, metrics.arrows())
