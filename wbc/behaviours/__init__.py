@@ -3,7 +3,12 @@ runner that steps any of them in MuJoCo, records and measures it."""
 
 from wbc.behaviours.behaviour import Behaviour, Phase, Schedule, Sensed
 from wbc.behaviours.gait import Move, WalkPlan, footsteps, sideways, straight, turn
+from wbc.behaviours.jump import Jump
 from wbc.behaviours.runner import Push, run
+from wbc.behaviours.stand import Stand
 from wbc.behaviours.walk import Walk
 
-__all__ = ["Behaviour", "Move", "Phase", "Push", "Schedule", "Sensed", "Walk", "WalkPlan", "footsteps", "run", "sideways", "straight", "turn"]
+__all__ = [
+    "Behaviour", "Jump", "Move", "Phase", "Push", "Schedule", "Sensed", "Stand", "Walk", "WalkPlan",
+    "footsteps", "run", "sideways", "straight", "turn",
+]
