@@ -5,7 +5,9 @@ from __future__ import annotations
 import pytest
 
 import robots
-from wbc.behaviours import Push, Walk, run, straight
+import numpy as np
+
+from wbc.behaviours import Push, Walk, run, sideways, straight, turn
 
 
 @pytest.fixture(scope="module")
@@ -34,6 +36,15 @@ def test_the_force_ramps_keep_the_torques_from_jumping(ramped_and_abrupt):
     assert ramped["transitions"] == "ramped (5.3)" and abrupt["transitions"] == "abrupt"
     assert abrupt["torque_jump_max"] >= 5 * ramped["torque_jump_max"]
     assert ramped["torque_jump_max"] < 10.0  # N·m a tick
+
+
+def test_sideways_to_the_right_and_turning_on_the_spot(robot):
+    side = run(Walk(robot, sideways(-0.2, 0.1)))
+    assert side["fell"] is False and side["steps"] == 4 and side["distance_m"] == pytest.approx(0.2, abs=0.02)
+    spin = run(Walk(robot, turn(np.radians(-45.0), np.radians(15.0))))
+    assert spin["fell"] is False and spin["steps"] == 6 and spin["turned_deg"] == pytest.approx(-45.0, abs=2.0)
+    for result in (side, spin):
+        assert result["cone_violation_fraction"] <= 0.001 and result["torque_jump_max"] < 10.0
 
 
 @pytest.mark.slow
