@@ -139,6 +139,8 @@ def bench_threads(ticks: int = 300, rounds: int = 3) -> dict:
     busy, against the same run with ``OMP_NUM_THREADS=1``; each in a fresh interpreter,
     interleaved over ``rounds``. The tick limits its thread pools itself, so the ratio of the
     medians should stay near 1 (BLAS's default threading once made a 0.9 ms tick 15 ms)."""
+    if ticks <= WARMUP:
+        raise ValueError(f"ticks must be > {WARMUP} (the first {WARMUP} of each run are warm-up), got {ticks}")
     code = f"import json; from wbc.bench import tick_times; print(json.dumps(tick_times({int(ticks)})))"
     load = subprocess.Popen([sys.executable, "-c", "while True: pass"])
     try:

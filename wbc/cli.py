@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.metadata
 import json
 import math
 import sys
@@ -51,7 +52,7 @@ def _compare(args: argparse.Namespace) -> int:
 
     reports = compare(args.cases or None)
     if args.json:
-        print(json.dumps({"cases": reports}))
+        _print({"cases": reports}, True)
         return 0
     for report in reports:
         for i, state in enumerate(report["states"]):
@@ -124,6 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wbc", description="Whole-body control of robots in contact (J. Park, 2006)."
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {importlib.metadata.version('wbc')}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     bench = sub.add_parser("bench", help="time the hot paths: the controller tick per phase, or a simulation step")

@@ -44,3 +44,48 @@ def test_experiment_force_steps_quick_json(capsys, tmp_path):
     result = json.loads(capsys.readouterr().out)
     assert result["case"] == "known" and set(result["summary"]) == {"aob", "pid"}
     assert figure.stat().st_size > 1000
+
+
+def _strict_json(text: str) -> dict:
+    def refuse(constant: str):
+        raise ValueError(f"not strict JSON: {constant}")
+
+    value = json.loads(text, parse_constant=refuse)
+    assert isinstance(value, dict)
+    return value
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["robots"],
+        ["compare"],
+        ["experiment", "margins"],
+        ["experiment", "force-steps", "--quick"],
+        ["bench", "--steps", "20"],
+        ["bench", "sim", "--steps", "20"],
+        ["bench", "threads", "--steps", "25"],
+        ["demo", "stand", "--duration", "0.3"],
+    ],
+    ids=lambda argv: " ".join(argv),
+)
+def test_every_command_prints_one_strict_json_object(argv):
+    """stdout is exactly one JSON object, with no NaN or Infinity (JavaScript's JSON.parse and
+    Python with parse_constant raising reject them); anything else goes to stderr."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "wbc.cli", *argv, "--json"], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    _strict_json(out.stdout)
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.startswith("wbc 0.")
+
+
+def test_bench_threads_refuses_fewer_ticks_than_its_warm_up(capsys):
+    assert main(["bench", "threads", "--steps", "20"]) == 2
+    assert "ticks must be > 20" in capsys.readouterr().err
