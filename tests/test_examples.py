@@ -23,10 +23,14 @@ def test_puma_hybrid_motion_force_reaches_its_force():
     assert force == pytest.approx(10.0, abs=0.1)
 
 
-def test_humanoid_balance_holds_after_a_push():
-    out = _run("humanoid_balance.py", "1.0")
-    moved_mm = float(out.split("CoM moved")[1].split("mm")[0])
-    assert moved_mm < 10.0
+def test_humanoid_balance_is_pushed_recovers_and_writes_its_recording(tmp_path):
+    html = tmp_path / "balance.html"
+    out = _run("humanoid_balance.py", "1.5", "--html", str(html))
+    largest = float(out.split("CoM moved up to")[1].split("mm")[0])
+    final = float(out.split("under the push (60 N for 0.2 s at 0.5 s),")[1].split("mm")[0])
+    assert 2.0 < largest < 30.0 and final < largest  # the push moved it; it came back
+    assert "np.float64" not in out
+    assert html.stat().st_size > 100_000 and f"recording written to {html}" in out
 
 
 def test_compare_backends_prints_every_case():
