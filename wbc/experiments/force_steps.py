@@ -190,7 +190,7 @@ class CaseSpec:
         steps: steps per run (alternately falling 5→15 N and rising 15→5 N pressing).
         hold: time each level is held [s].
         settle: time at 5 N before the first step [s].
-        description: one line.
+        description: one line (``{steps}`` stands for the number of steps run).
     """
 
     figure: str
@@ -212,7 +212,7 @@ CASES: dict[str, CaseSpec] = {
         8,
         2.5,
         1.0,
-        "known stiffness: both laws designed for 2,000 N/m, eight steps on the DELTA at 2,000 N/m",
+        "known stiffness: both laws designed for 2,000 N/m, {steps} steps on the DELTA at 2,000 N/m",
     ),
     "various": CaseSpec(
         "2.12",
@@ -242,7 +242,7 @@ CASES: dict[str, CaseSpec] = {
         8,
         2.5,
         1.0,
-        "rigid contact: both laws designed for 10,000 N/m, eight steps on the 50,000 N/m table",
+        "rigid contact: both laws designed for 10,000 N/m, {steps} steps on the 50,000 N/m table",
     ),
 }
 """The four experiments of Ch. 2.4 (Figs. 2.11-2.14)."""
@@ -762,7 +762,7 @@ def run(case: str, controller: str = "both", plot_path: str | None = None, **ove
     result = {
         "case": case,
         "figure": spec.figure,
-        "description": spec.description,
+        "description": spec.description.format(steps=spec.steps),
         "controllers": laws,
         "parameters": {
             "environment": spec.environment,
@@ -823,7 +823,7 @@ def _plot(path: str, spec: CaseSpec, responses: dict[str, list[_Response]]) -> N
         ax.grid(True, alpha=0.4)
         ax.legend(fontsize=7, ncol=2)
     axes[0][0].set_ylabel("contact force [N] (rising steps mirrored)")
-    fig.suptitle(f"Fig. {spec.figure} (simulated PUMA560): {spec.description}", fontsize=9)
+    fig.suptitle(f"Fig. {spec.figure} (simulated PUMA560): {spec.description.format(steps=spec.steps)}", fontsize=9)
     fig.tight_layout()
     save_figure_atomic(fig, path)
     plt.close(fig)

@@ -167,3 +167,8 @@ def test_bad_rig_and_stability_arguments_are_clear_errors():
         force_steps.stability_boundary(nominal_stiffness=5000.0)
     with pytest.raises(ValueError, match="unknown LoopConfig"):
         force_steps.stability_boundary(friction=True)
+
+
+def test_the_description_counts_the_steps_that_ran(quick_known):
+    result, _ = quick_known
+    assert "2 steps" in result["description"] and "eight" not in result["description"]
