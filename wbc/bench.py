@@ -82,7 +82,7 @@ def _cases() -> dict:
     probe = puma.configuration("probe_above")
     return {
         "humanoid-standing": (humanoid, stacks.humanoid_standing(humanoid, stand), stand, scene("ground")),
-        "humanoid-walking": (humanoid, stacks.humanoid_single_support(humanoid, single), single, scene("ground")),
+        "humanoid-single-support": (humanoid, stacks.humanoid_single_support(humanoid, single), single, scene("ground")),
         "puma-tracking": (puma, stacks.puma_tracking(puma, probe), probe, ()),
     }
 

@@ -89,3 +89,9 @@ def test_version(capsys):
 def test_bench_threads_refuses_fewer_ticks_than_its_warm_up(capsys):
     assert main(["bench", "threads", "--steps", "20"]) == 2
     assert "ticks must be > 20" in capsys.readouterr().err
+
+
+def test_bench_cases_are_named_for_what_they_run(capsys):
+    assert main(["bench", "--steps", "20", "--json"]) == 0
+    cases = set(json.loads(capsys.readouterr().out)["cases"])
+    assert "humanoid-single-support" in cases and not any("walking" in name for name in cases)
