@@ -94,12 +94,18 @@ def test_puma_force_task_drives_the_normal_acceleration(load_robot):
     assert normal_acceleration == pytest.approx(-force.output.command, rel=1e-6)
 
 
-def test_torque_limits_hold_in_the_qp(load_robot):
+def _probe_asked_far_up(load_robot):
+    """The PUMA with its probe above the surface and a tip target 0.3 m higher: (robot, q, target)."""
     robot = load_robot("puma560", "probe")
     q = robot.configuration("probe_above")
     robot.update(q, np.zeros(robot.nv))
     target = robot.frame_placement("probe_tip").copy()
     target.translation += np.array([0.0, 0.0, 0.3])
+    return robot, q, target
+
+
+def test_torque_limits_hold_in_the_qp(load_robot):
+    robot, q, target = _probe_asked_far_up(load_robot)
     stack = Stack(FrameTask("probe_tip", target, kp=2000.0), limits=[TorqueLimits(scale=0.5)])
     command = Controller(robot, stack).tick(q, np.zeros(robot.nv))
     assert np.all(np.abs(command.tau) <= 0.5 * robot.limits.tau_max + 1e-6)
@@ -225,11 +231,7 @@ def test_joint_damping_is_compensated_on_request(load_robot, random_state):
 
 
 def test_the_closed_form_says_when_it_breaks_a_torque_limit(load_robot):
-    robot = load_robot("puma560", "probe")
-    q = robot.configuration("probe_above")
-    robot.update(q, np.zeros(robot.nv))
-    target = robot.frame_placement("probe_tip").copy()
-    target.translation += np.array([0.0, 0.0, 0.3])
+    robot, q, target = _probe_asked_far_up(load_robot)
     stack = Stack(FrameTask("probe_tip", target, kp=2000.0), limits=[TorqueLimits(scale=0.5)])
     command = Controller(robot, stack, backend="analytic").tick(q, np.zeros(robot.nv))
     assert np.any(np.abs(command.tau) > 0.5 * robot.limits.tau_max)

@@ -12,6 +12,7 @@ frame by one move (dx, dy m and dyaw rad in the frame's own axes) and puts the s
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -100,6 +101,12 @@ def footsteps(moves: list[Move], half_width: float, start: tuple[float, float, f
     return steps
 
 
+def blend(a: float, b: float, s: float, T: float) -> tuple[float, float, float]:
+    """Minimum-jerk from a to b over T s, at s s: (value, rate, acceleration)."""
+    sigma, dsigma, ddsigma = smooth(s / T)
+    return a + (b - a) * sigma, (b - a) * dsigma / T, (b - a) * ddsigma / T**2
+
+
 def smooth(s: float) -> tuple[float, float, float]:
     """The minimum-jerk blend σ(s) = 10s³ − 15s⁴ + 6s⁵ on [0, 1] and its first two derivatives
     in s (σ' and σ'' vanish at both ends); s is clamped to [0, 1]."""
@@ -164,26 +171,33 @@ class WalkPlan:
             strides.append(Stride(f"step {i + 1}: double support", t, self.settle if last else self.double, SIDES))
             t += strides[-1].duration
         self.strides = strides
+        # Where the feet are during each stride (before its swing lands), for look-ups by time.
+        self._ends = [stride.end for stride in strides]
+        self._feet_during: list[dict[str, Footstep]] = []
+        feet = {"left": self.steps[0], "right": self.steps[1]}
+        for stride in strides:
+            self._feet_during.append(dict(feet))
+            if stride.swing is not None:
+                feet[stride.swing] = stride.land
+        self._feet_after = feet
         self.com = com_from_zmp(self._zmp_reference(), PLAN_DT, self.com_height)
 
     @property
     def duration(self) -> float:
         return self.strides[-1].end
 
+    def _index(self, t: float) -> int:
+        """Index of the stride under way at time t s (len(strides) after the end)."""
+        return bisect.bisect_right(self._ends, t)
+
     def stride_at(self, t: float) -> Stride:
         """The stride under way at time t s (the last one after the end)."""
-        for stride in self.strides:
-            if t < stride.end:
-                return stride
-        return self.strides[-1]
+        return self.strides[min(self._index(t), len(self.strides) - 1)]
 
     def feet_at(self, t: float) -> dict[str, Footstep]:
         """Where each foot is (or was last placed) at time t s; a swinging foot's last placement."""
-        feet = {"left": self.steps[0], "right": self.steps[1]}
-        for stride in self.strides:
-            if stride.swing is not None and stride.end <= t:
-                feet[stride.swing] = stride.land
-        return feet
+        i = self._index(t)
+        return dict(self._feet_during[i] if i < len(self.strides) else self._feet_after)
 
     def _zmp_reference(self) -> np.ndarray:
         """ZMP samples: at the middle of the feet, on the support foot in single support, moving
@@ -192,10 +206,9 @@ class WalkPlan:
         zmp = np.empty((n, 2))
         for k in range(n):
             t = k * PLAN_DT
-            stride = self.stride_at(t)
-            feet = self.feet_at(t)
+            index = min(self._index(t), len(self.strides) - 1)
+            stride, feet = self.strides[index], self.feet_at(t)
             middle = (feet["left"].position + feet["right"].position) / 2
-            index = self.strides.index(stride)
             if stride.swing is not None:
                 zmp[k] = feet[stride.support[0]].position
                 continue

@@ -17,19 +17,13 @@ import numpy as np
 from robots import Robot
 from wbc.behaviours.behaviour import Behaviour, Phase, Sensed
 from wbc.behaviours.body import SIDES, SOLES, HumanoidTasks
-from wbc.behaviours.gait import smooth
+from wbc.behaviours.gait import blend, smooth
 from wbc.behaviours.lipm import GRAVITY
 
 LANDING_GAINS = (25.0, 10.0)
 """CoM K_p (1/s²), K_d (1/s) at landing: very low, as the thesis asks."""
 TUCK_TIME = 0.15
 """How long (s) the soles take after take-off to draw up to their standing distance below the CoM."""
-
-
-def _blend(a: float, b: float, s: float, T: float) -> tuple[float, float, float]:
-    """Minimum-jerk from a to b over T s, at s: (value, rate, acceleration)."""
-    sigma, dsigma, ddsigma = smooth(s / T)
-    return a + (b - a) * sigma, (b - a) * dsigma / T, (b - a) * ddsigma / T**2
 
 
 def quintic(start: tuple[float, float, float], end: tuple[float, float, float], T: float) -> np.ndarray:
@@ -78,10 +72,9 @@ class Jump(Behaviour):
         self.com_xy = robot.com[:2].copy()
         self.sole_drop = {side: self.height - robot.frame_placement(SOLES[side]).translation[2] for side in SIDES}
         self.takeoff_soles = {side: robot.frame_placement(SOLES[side]).copy() for side in SIDES}
-        self.squat_depth, self.squat_time = squat, squat_time
+        self.squat_depth = squat
         self.takeoff_height = self.top + extension
         self.thrust = quintic((self.top - squat, 0.0, 0.0), (self.takeoff_height, takeoff_speed, -GRAVITY), thrust_time)
-        self.thrust_time = thrust_time
         both = tuple(c.name for c in body.contacts.values())
         soles = tuple(t.name for t in body.soles.values())
         feet_bodies = frozenset({"l_foot", "r_foot"})
@@ -107,16 +100,16 @@ class Jump(Behaviour):
             [[body.com, hip, *body.soles.values()], [*others, body.arms], [body.posture]],
             phases, optional=["com", *soles], ramp=0.1, ramp_force=2.5 * weight, surfaces=body.surfaces,
         )
-        self._touchdown: tuple[np.ndarray, np.ndarray] | None = None
+        self._touchdown: float | None = None  # the CoM height (m) when the soles landed
 
     def references(self, phase: Phase, s: float, t: float) -> None:
         body, com = self.body, self.body.com
         com.kp, com.kd = 60.0, 15.0
         z, vz, az = self.height, 0.0, 0.0
         if phase.name == "stand":
-            z, vz, az = _blend(self.height, self.top, s, phase.duration)
+            z, vz, az = blend(self.height, self.top, s, phase.duration)
         elif phase.name == "squat":
-            z, vz, az = _blend(self.top, self.top - self.squat_depth, s, self.squat_time)
+            z, vz, az = blend(self.top, self.top - self.squat_depth, s, phase.duration)
         elif phase.name == "thrust":
             z, vz, az = evaluate(self.thrust, s)
         elif phase.name == "flight":
@@ -132,9 +125,8 @@ class Jump(Behaviour):
         elif phase.name == "landing":
             com.kp, com.kd = LANDING_GAINS
             if self._touchdown is None:
-                self._touchdown = (self.robot.com.copy(), self.robot.com_velocity.copy())
-            blend = smooth(s / phase.duration)[0]
-            z = (1 - blend) * self._touchdown[0][2] + blend * self.height
+                self._touchdown = float(self.robot.com[2])
+            z = blend(self._touchdown, self.height, s, phase.duration)[0]
         com.target = np.array([*self.com_xy, z])
         com.velocity = np.array([0.0, 0.0, vz])
         com.acceleration = np.array([0.0, 0.0, az])

@@ -18,7 +18,7 @@ import pinocchio as pin
 from robots import Robot
 from wbc.behaviours.behaviour import Behaviour, Phase
 from wbc.behaviours.body import SIDES, SOLES, HumanoidTasks, yaw_rotation
-from wbc.behaviours.gait import Move, WalkPlan, footsteps, smooth, straight, turn
+from wbc.behaviours.gait import Move, WalkPlan, blend, footsteps, smooth, straight, turn
 
 WALK_RISE = 0.05
 """How much (m) the CoM rises from the standing pose before the first step. The stand's knees
@@ -85,11 +85,10 @@ class Walk(Behaviour):
     def references(self, phase: Phase, s: float, t: float) -> None:
         plan, body = self.plan, self.body
         c, cd, cdd = plan.com.at(t)
-        rise, rate, curvature = smooth(t / plan.rest)
-        span = plan.com_height - self.com_start
-        body.com.target = np.array([c[0], c[1], self.com_start + rise * span])
-        body.com.velocity = np.array([cd[0], cd[1], rate * span / plan.rest])
-        body.com.acceleration = np.array([cdd[0], cdd[1], curvature * span / plan.rest**2])
+        z, vz, az = blend(self.com_start, plan.com_height, t, plan.rest)
+        body.com.target = np.array([c[0], c[1], z])
+        body.com.velocity = np.array([cd[0], cd[1], vz])
+        body.com.acceleration = np.array([cdd[0], cdd[1], az])
         stride = self._strides[phase.name]
         if stride.swing is not None:
             self._swing(body.soles[stride.swing], phase, stride, s)

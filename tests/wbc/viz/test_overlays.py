@@ -7,7 +7,6 @@ import base64
 import re
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
