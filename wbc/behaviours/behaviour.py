@@ -141,9 +141,9 @@ class Behaviour:
 
         The centre-of-pressure region of a plane or line contact shrinks with its force, to
         ``TRANSITION_SUPPORT`` of its size at zero force: a foot carrying little weight cannot hold
-        a moment at its edge without tipping (measured on the walk: with the full region, 1.2 %
-        of loaded contact ticks had the simulated CoP on the sole's edge, all on a foot being
-        unloaded or loaded)."""
+        a moment at its edge without tipping (measured, ``run(Walk(robot, straight(1.2, 0.3)))``
+        with ``TRANSITION_SUPPORT`` = 1: 0.52 % of loaded contact ticks had the simulated CoP on
+        the sole's edge; with 0.3: 0.01 %)."""
         for name in phase.contacts:
             contact, f_max, size = self.contacts[name], self._f_max[name], self._size[name]
             level = None

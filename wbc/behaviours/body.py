@@ -23,11 +23,14 @@ SOLES = {"left": "l_sole", "right": "r_sole"}
 ARM_PREFIXES = ("l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist")
 SOLE_GAINS = (900.0, 60.0)
 """K_p (1/s²), K_d (1/s) of a sole in the air: stiff, so that it lands where and as flat as
-planned (with 400, 40 a 0.3 m step landed 3.8 mm high and 0.03 rad toe-up, heel first)."""
+planned. (With the joints' damping compensated, 400 and 40 measure the same on a 1.2 m walk,
+``run(Walk(robot, straight(1.2, 0.3)))`` with this constant changed: no tick with the CoP on a
+sole's edge either way.)"""
 ARM_WEIGHT = 0.1
-"""Weight of the arms' posture beside the orientations (measured on the 0.34 m/s walk: without
-it, the orientation level swung the arms to their torque limits on 590 ticks to cancel the legs'
-angular momentum, and the largest torque step was 197 N·m; with it, none and 5.6 N·m)."""
+"""Weight of the arms' posture beside the orientations. Without it the orientation level swings
+the arms against their torque limits to cancel the legs' angular momentum (measured on the demo
+walk, ``run(Walk(robot))`` with this constant at 1e-6: 94 ticks with a torque at its limit, the
+largest torque step 161 N·m; at 0.1: none, and 5.6 N·m)."""
 
 
 def yaw_rotation(angle: float) -> np.ndarray:

@@ -94,8 +94,9 @@ def run(
     sim = Simulation(robot, world, q0=behaviour.q0, noslip_iterations=NOSLIP_ITERATIONS)
     schedule = Schedule(behaviour)
     # The simulated joints have the description's viscous damping; compensate it as a drive would
-    # (measured on a 1.2 m walk: without it the swing foot lags and lands on an edge, 0.36 % of
-    # loaded contact ticks with the CoP on the sole's edge; with it none).
+    # (measured, run(Walk(robot, straight(1.2, 0.3))) with joint_damping=False here: the swing
+    # foot lags and lands on an edge, 0.31 % of loaded contact ticks with the CoP on the sole's
+    # edge; with it 0.01 %).
     controller = Controller(robot, behaviour.stack(schedule.phase), backend=backend, joint_damping=True)
     metrics = Metrics(behaviour, sim)
     recorder = _recorder(robot, world, fps) if html is not None or live else None

@@ -22,9 +22,10 @@ from wbc.behaviours.gait import Move, WalkPlan, blend, footsteps, smooth, straig
 
 WALK_RISE = 0.05
 """How much (m) the CoM rises from the standing pose before the first step. The stand's knees
-are bent 1 rad; walking that low put the trailing ankle against its dorsiflexion limit (−0.7
-rad) at the end of each double support, and the foot rolled onto its toe (measured on a 1.2 m
-walk: 1.3 % of loaded contact ticks with the CoP on the sole's edge; 0 with the rise)."""
+are bent 1 rad; walking that low puts the trailing ankle against its dorsiflexion limit (−0.7
+rad) at the end of each double support, and the foot rolls onto its toe (measured,
+``run(Walk(robot, straight(1.2, 0.3)))``: with no rise 0.10 % of loaded contact ticks have the
+CoP on the sole's edge and the largest torque step is 9.8 N·m; with the rise 0.01 % and 5.6)."""
 
 
 def default_moves(distance: float = 3.3, step_length: float = 0.3, turn_deg: float = 90.0) -> list[Move]:
