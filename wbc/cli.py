@@ -80,7 +80,12 @@ def _demo(args: argparse.Namespace) -> int:
             raise ValueError("--find-limit searches the standing demo's push limit: use it with 'wbc demo stand'")
         directions = [args.push_direction] if args.push_direction else sorted(demo.DIRECTIONS)
         limits = {d: demo.find_push_limit(d, args.backend, args.push_duration, progress=progress) for d in directions}
-        result = {"demo": "stand", "backend": args.backend, "push_duration_s": args.push_duration, "push_limit_N": limits}
+        result = {
+            "demo": "stand", "backend": args.backend, "push_duration_s": args.push_duration, "push_limit_N": limits,
+            "search_N": {"high": demo.PUSH_SEARCH_HIGH, "resolution": demo.PUSH_SEARCH_RESOLUTION},
+            "warnings": [f"{d}: stood at the search's ceiling, {limit:g} N: the limit is higher" for d, limit in limits.items()
+                         if limit >= demo.PUSH_SEARCH_HIGH],
+        }
         _print(result, args.json)
         return 0
     result = demo.demo(

@@ -26,6 +26,8 @@ DIRECTIONS = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0])}
 """Push directions: x from behind (the robot faces +x), y from its right side."""
 STAND_DURATION = 3.0
 """Default length (s) of the standing demo."""
+PUSH_SEARCH_HIGH, PUSH_SEARCH_RESOLUTION = 800.0, 10.0
+"""The push-limit search's ceiling and step (N)."""
 ANALYTIC_NOTE = (
     "the analytic back-end is the thesis's closed form: it holds the contacts as equalities and no "
     "inequality — no unilateral force, friction cone, CoP, torque or joint limit — so what it "
@@ -82,8 +84,8 @@ def find_push_limit(
     direction: str,
     backend: str = "hqp",
     push_duration: float = 0.1,
-    high: float = 800.0,
-    resolution: float = 10.0,
+    high: float = PUSH_SEARCH_HIGH,
+    resolution: float = PUSH_SEARCH_RESOLUTION,
     progress: Callable[[str], None] | None = None,
 ) -> float:
     """The largest push (N, to ``resolution``) on the torso along ``direction`` for

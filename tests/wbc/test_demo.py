@@ -74,6 +74,13 @@ def test_the_push_limit_search_bisects_to_the_resolution(monkeypatch):
     assert demo.find_push_limit("y", high=100.0, resolution=10.0) == 100.0  # the ceiling, said in the docstring
 
 
+def test_a_push_limit_at_the_search_ceiling_is_said(monkeypatch, capsys):
+    monkeypatch.setattr(demo, "find_push_limit", lambda direction, *args, **kwargs: demo.PUSH_SEARCH_HIGH)
+    assert main(["demo", "stand", "--find-limit", "--push-direction", "x", "--json"]) == 0
+    result = _strict(capsys.readouterr().out)
+    assert result["push_limit_N"] == {"x": demo.PUSH_SEARCH_HIGH} and "ceiling" in result["warnings"][0]
+
+
 @pytest.mark.slow
 def test_the_standing_push_limits_front_and_side(capsys):
     assert main(["demo", "stand", "--find-limit", "--json"]) == 0
