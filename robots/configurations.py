@@ -163,11 +163,12 @@ class _IK:
         task.configure("com", "soft", PLACEMENT_WEIGHT)
         self.placements.append(task)
 
-    def posture(self, weight: float = 1e-3) -> None:
-        """Stay close to the neutral joint angles (soft): arms down, joints unbent."""
+    def posture(self, weight: float = 1e-3, preferred: dict[str, float] | None = None) -> None:
+        """Stay close to the neutral joint angles (soft): arms down, joints unbent; or to the
+        ``preferred`` angles (rad) for the joints it names."""
         task = self.solver.add_joints_task()
         q0 = self.robot.neutral()[self.robot.nq - self.robot.k :]
-        task.set_joints(dict(zip(self.robot.actuated_joints, q0.tolist())))
+        task.set_joints(dict(zip(self.robot.actuated_joints, q0.tolist())) | (preferred or {}))
         task.configure("posture", "soft", weight)
 
     def upright(self, frame: str, weight: float = 1e-2) -> None:
@@ -268,14 +269,21 @@ def humanoid_ladder(robot: Robot, stance: Stance = HUMANOID_STANCE, ladder: Ladd
     return ik.solve("ladder")
 
 
-def humanoid_window(robot: Robot, stance: Stance = HUMANOID_STANCE, window: Window = WINDOW) -> np.ndarray:
-    """Standing before the window, the right palm flat on the glass at ``window.touch``."""
-    ik = _IK(robot, seed=HUMANOID_CROUCH | {"r_shoulder_pitch": ARMS_FORWARD["r_shoulder_pitch"]})
+def humanoid_window(
+    robot: Robot, stance: Stance = HUMANOID_STANCE, window: Window = WINDOW, arm: dict[str, float] | None = None
+) -> np.ndarray:
+    """Standing before the window, the right palm flat on the glass at ``window.touch``.
+
+    ``arm`` (joint → rad) seeds the right arm and becomes its preferred posture, weighted 3e-3
+    against the palm's alignment (1e-2): the arm then keeps to that branch (e.g. the elbow out,
+    clear of the trunk) at the cost of a few degrees of palm tilt. Default: the arm seeded
+    raised forward, preferring the neutral angles (1e-3)."""
+    ik = _IK(robot, seed=HUMANOID_CROUCH | (arm or {"r_shoulder_pitch": ARMS_FORWARD["r_shoulder_pitch"]}))
     _feet(ik, stance)
     ik.com(np.zeros(3), "xy")
     ik.upright("pelvis", 1e-3)
     ik.upright("torso", 1e-3)
-    ik.posture()
+    ik.posture(3e-3, preferred=arm) if arm else ik.posture()
     y, z = window.touch
     ik.point("r_hand", np.array([window.distance, y, z]))
     ik.align("r_hand", np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), weight=0.01)

@@ -90,7 +90,7 @@ def _demo(args: argparse.Namespace) -> int:
         return 0
     result = demo.demo(
         args.name, args.backend, args.duration, args.push or 0.0, args.push_time, args.push_duration,
-        args.push_direction or "x", args.abrupt, args.html, args.live, progress=progress,
+        args.push_direction or "x", args.abrupt, args.html, args.live, progress=progress, force_law=args.force_law,
     )
     _print(result, args.json)
     return 1 if result["fell"] else 0
@@ -147,9 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser("demo", help="run a humanoid behaviour in MuJoCo, record it for Meshcat, print its metrics")
     demo.add_argument(
-        "name", choices=["stand", "walk", "jump"],
+        "name", choices=["stand", "walk", "jump", "wipe"],
         help="stand: balance on both feet, pushed; walk: 3.3 m straight then a 90° turn; "
-        "jump: squat, thrust, flight, landing",
+        "jump: squat, thrust, flight, landing; wipe: walk to a window, wipe it at 10 N while stepping sideways",
     )
     demo.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="the whole-body back-end (default hqp)")
     demo.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML recording (atomically)")
@@ -161,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--push-direction", choices=["x", "y"], default=None, help="x: from behind, y: from the right side (default x; --find-limit: both)")
     demo.add_argument("--find-limit", action="store_true", help="stand: search the largest push survived (bisection, 10 N)")
     demo.add_argument("--abrupt", action="store_true", help="switch contacts at once, without the force ramps of Ch. 5.3")
+    demo.add_argument("--force-law", choices=["aob", "pid"], default="aob", help="wipe: the force controller (default aob, the Active Observer)")
     demo.add_argument("--json", action="store_true", help="print one strict-JSON object on stdout (progress goes to stderr)")
     demo.set_defaults(run=_demo)
 

@@ -1,4 +1,4 @@
-"""Demos a new user runs first (``wbc demo stand | walk | jump``): a behaviour of
+"""Demos a new user runs first (``wbc demo stand | walk | jump | wipe``): a behaviour of
 :mod:`wbc.behaviours` on the humanoid in MuJoCo under either back-end, recorded for Meshcat and
 measured (see :func:`wbc.behaviours.run` for the metrics).
 
@@ -6,6 +6,8 @@ measured (see :func:`wbc.behaviours.run` for the metrics).
   searches the largest push it survives.
 * ``walk``: 3.3 m straight in 0.3 m steps, then a 90° left turn while walking (Ch. 5.4.2).
 * ``jump``: squat, thrust, flight, landing and standing (Ch. 5.4.3).
+* ``wipe``: walk to a window, press a sponge on it at 10 N with the Active Observer (or the PI
+  law) and wipe circles while stepping sideways along it (Ch. 5.4.5).
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ from wbc.behaviours import Push, run
 from wbc.behaviours.jump import Jump
 from wbc.behaviours.stand import Stand
 from wbc.behaviours.walk import Walk
+from wbc.behaviours.wipe import FORCE_LAWS, Wipe
 
-DEMOS = ("stand", "walk", "jump")
+DEMOS = ("stand", "walk", "jump", "wipe")
 DIRECTIONS = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0])}
 """Push directions: x from behind (the robot faces +x), y from its right side."""
 STAND_DURATION = 3.0
@@ -47,13 +50,15 @@ def demo(
     html: str | Path | None = None,
     live: bool = False,
     progress: Callable[[str], None] | None = None,
+    force_law: str = "aob",
 ) -> dict:
     """Run the demo ``name`` (see ``DEMOS``) and return its metrics.
 
     A push of ``push`` N along ``push_direction`` ("x" or "y") acts on the torso for
     ``push_duration`` s from ``push_time`` s (default: 1 s standing, mid-walk, at the squat).
-    ``abrupt`` switches contacts without the 5.3 force ramps. Bad values raise ``ValueError``
-    naming the option and what is allowed.
+    ``abrupt`` switches contacts without the 5.3 force ramps. ``force_law`` ("aob" or "pid") is
+    the wiping demo's force controller. Bad values raise ``ValueError`` naming the option and
+    what is allowed.
     """
     if name not in DEMOS:
         raise ValueError(f"unknown demo {name!r}; choose from {DEMOS}")
@@ -65,11 +70,15 @@ def demo(
         raise ValueError(f"--push-duration must be > 0 s, got {push_duration}")
     if duration is not None and not (np.isfinite(duration) and duration > 0):
         raise ValueError(f"--duration must be > 0 s, got {duration}")
+    if force_law not in FORCE_LAWS:
+        raise ValueError(f"--force-law must be one of {FORCE_LAWS}, got {force_law!r}")
+    if force_law != "aob" and name != "wipe":
+        raise ValueError("--force-law chooses the wiping demo's force controller: use it with 'wbc demo wipe'")
     robot = robots.load("humanoid")
-    behaviour = _behaviour(name, robot, duration)
+    behaviour = Wipe(robot, force_law=force_law) if name == "wipe" else _behaviour(name, robot, duration)
     length = duration if duration is not None else behaviour.duration + (0.0 if name == "stand" else 1.0)
     if push_time is None:
-        push_time = {"stand": 1.0, "walk": 0.45 * length, "jump": 0.5}[name]
+        push_time = {"stand": 1.0, "walk": 0.45 * length, "jump": 0.5, "wipe": 0.45 * length}[name]
     if push > 0 and push_time >= length:
         raise ValueError(f"the push at {push_time} s would come after the end of the run ({length} s); "
                          f"lengthen --duration or move --push-time")

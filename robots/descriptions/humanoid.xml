@@ -344,6 +344,15 @@
                           <joint name="r_wrist_roll" class="wrist" axis="1 0 0" pos="0 -0.0670315 -0.02" range="-1.2 1.4" actuatorfrcrange="-20 20" user="12"/>
                           <site name="r_hand" pos="0 0 0" size="0.01"/>
                           <geom name="r_hand_col" class="grip" type="capsule" fromto="0 -0.035 -0.02 0 0.1 -0.02" size="0.02"/>
+                          <!-- a wiping sponge held on the palm: a ball centred at the palm site, 0.035 m proud of
+                               the hand, so its contact with a surface is one point straight below the site whatever the
+                               palm's tilt (up to 19 degrees towards the fingers, 50 towards the wrist, before the hand's
+                               capsule touches).  contype 2: it
+                               touches only what it is paired with explicitly (the simulator pairs it with compliant
+                               scenery, e.g. a window), never the robot's own body or the rigid floor. -->
+                          <geom name="r_sponge" type="sphere" size="0.035" contype="2" conaffinity="2" group="3"
+                                friction="0.3 0.005 0.0001" rgba="0.9 0.2 0.2 0.35"/>
+                          <geom name="r_sponge_vis" class="visual" type="sphere" size="0.035" rgba="0.95 0.85 0.2 1"/>
                           <geom name="r_palm_vis" class="visual" type="box" pos="0 -0.012 -0.015" size="0.042 0.05 0.015" rgba="0.93 0.78 0.65 1"/>
                           <geom name="r_fingers_vis" class="visual" type="box" pos="0 0.075 -0.012" size="0.04 0.045 0.011" rgba="0.93 0.78 0.65 1"/>
                           <geom name="r_thumb_vis" class="visual" type="capsule" fromto="0.04 -0.01 -0.012 0.06 0.04 -0.005" size="0.011" rgba="0.93 0.78 0.65 1"/>

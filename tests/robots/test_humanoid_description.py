@@ -374,7 +374,7 @@ def test_visual_and_collision_split_follows_pinocchios_rule(mj, geoms):
     assert np.all(mj.geom_group[visual] <= 2) and np.all(mj.geom_group[collision] > 2)
     assert geoms[pin.GeometryType.VISUAL].ngeoms == int(visual.sum())
     assert geoms[pin.GeometryType.COLLISION].ngeoms == int(collision.sum())
-    assert int(visual.sum()) >= 30 and int(collision.sum()) == 16
+    assert int(visual.sum()) >= 30 and int(collision.sum()) == 17  # 16 body parts and the right hand's sponge
     colliding = {_name(mj, mujoco.mjtObj.mjOBJ_BODY, mj.geom_bodyid[g]) for g in np.flatnonzero(collision)}
     expected = ["pelvis", "torso", "abdomen", "head"]
     expected += [f"{s}_{b}" for s in "lr" for b in ("thigh", "shin", "foot", "upper_arm", "forearm", "hand")]

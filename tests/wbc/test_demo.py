@@ -54,6 +54,7 @@ def test_stand_with_a_side_push_reports_it(capsys):
         (["demo", "walk", "--find-limit"], "use it with 'wbc demo stand'"),
         (["demo", "stand", "--push", "-5"], "--push must be a force ≥ 0"),
         (["demo", "walk", "--html", "/no/such/folder/w.html"], "does not exist"),
+        (["demo", "walk", "--force-law", "pid"], "use it with 'wbc demo wipe'"),
     ],
 )
 def test_bad_input_is_refused_before_simulating(argv, message, capsys):

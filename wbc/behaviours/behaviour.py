@@ -80,7 +80,11 @@ class Behaviour:
     """
 
     name = "behaviour"
-    scene = "ground"
+    scene: str | tuple = "ground"
+    """A scene name of ``wbc.sim.scenes.SCENES``, or the scene objects themselves."""
+    noslip_iterations = 10
+    """MuJoCo's noslip iterations for this behaviour's simulation (see ``wbc.sim.Simulation``):
+    the ground's friction without creep; 0 where a compliant contact must keep its own forces."""
 
     def __init__(
         self,
@@ -126,6 +130,18 @@ class Behaviour:
 
     def references(self, phase: Phase, s: float, t: float) -> None:
         """Set the tasks' references for time t (s) of the behaviour, s (s) into ``phase``."""
+
+    def sense(self, sim) -> dict[str, np.ndarray]:
+        """The measured forces of the held compliant contacts, for ``Controller.tick(sensed=...)``
+        (contact name → its ``dim`` components on the environment, contact frame, N). None here."""
+        return {}
+
+    def observe(self, sim, phase: Phase, t: float) -> None:
+        """Called after each tick: record what this behaviour's own metrics need."""
+
+    def metrics(self) -> dict:
+        """This behaviour's own metrics, added to the runner's."""
+        return {}
 
     def stack(self, phase: Phase) -> Stack:
         """The stack of ``phase``: its contacts, the always-on tasks and its optional ones."""

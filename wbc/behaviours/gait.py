@@ -26,11 +26,13 @@ PLAN_DT = 0.005
 
 @dataclass(frozen=True)
 class Move:
-    """One step of the walking frame, in its own axes: dx, dy (m), dyaw (rad)."""
+    """One step of the walking frame, in its own axes: dx, dy (m), dyaw (rad); ``pause`` (s)
+    lengthens the double support after the step (standing still on both feet)."""
 
     dx: float = 0.0
     dy: float = 0.0
     dyaw: float = 0.0
+    pause: float = 0.0
 
 
 def straight(distance: float, step_length: float = 0.3) -> list[Move]:
@@ -62,6 +64,7 @@ class Footstep:
     x: float
     y: float
     yaw: float
+    pause: float = 0.0
 
     @property
     def position(self) -> np.ndarray:
@@ -78,10 +81,10 @@ def footsteps(moves: list[Move], half_width: float, start: tuple[float, float, f
     x, y, yaw = start
     frame = np.array([x, y, yaw], dtype=float)
 
-    def placed(side: str) -> Footstep:
+    def placed(side: str, pause: float = 0.0) -> Footstep:
         sign = 1.0 if side == "left" else -1.0
         c, s = np.cos(frame[2]), np.sin(frame[2])
-        return Footstep(side, frame[0] - s * sign * half_width, frame[1] + c * sign * half_width, float(frame[2]))
+        return Footstep(side, frame[0] - s * sign * half_width, frame[1] + c * sign * half_width, float(frame[2]), pause)
 
     steps = [placed("left"), placed("right")]
     side = None
@@ -96,7 +99,7 @@ def footsteps(moves: list[Move], half_width: float, start: tuple[float, float, f
             side = wanted
         c, s = np.cos(frame[2]), np.sin(frame[2])
         frame += (c * move.dx - s * move.dy, s * move.dx + c * move.dy, move.dyaw)
-        steps.append(placed(side))
+        steps.append(placed(side, move.pause))
         side = "left" if side == "right" else "right"
     return steps
 
@@ -168,7 +171,7 @@ class WalkPlan:
             t += self.single
             feet[step.side] = step
             last = i == len(self.steps) - 3
-            strides.append(Stride(f"step {i + 1}: double support", t, self.settle if last else self.double, SIDES))
+            strides.append(Stride(f"step {i + 1}: double support", t, (self.settle if last else self.double) + step.pause, SIDES))
             t += strides[-1].duration
         self.strides = strides
         # Where the feet are during each stride (before its swing lands), for look-ups by time.

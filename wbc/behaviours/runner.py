@@ -26,8 +26,6 @@ from wbc.behaviours.behaviour import Behaviour, Schedule, Sensed
 from wbc.controller import BACKENDS, Controller
 from wbc.sim import Simulation, scene
 
-NOSLIP_ITERATIONS = 10
-"""The ground's friction without creep (see ``wbc.sim.Simulation``)."""
 FELL_COM_DROP = 0.25
 """A CoM more than this far (m) below its start counts as a fall."""
 LOADED = 0.05
@@ -90,8 +88,8 @@ def run(
     if late:
         raise ValueError(f"pushes at {[p.time for p in late]} s fall after the end of the run ({duration} s)")
     robot = behaviour.robot
-    world = scene(behaviour.scene)
-    sim = Simulation(robot, world, q0=behaviour.q0, noslip_iterations=NOSLIP_ITERATIONS)
+    world = scene(behaviour.scene) if isinstance(behaviour.scene, str) else tuple(behaviour.scene)
+    sim = Simulation(robot, world, q0=behaviour.q0, noslip_iterations=behaviour.noslip_iterations)
     schedule = Schedule(behaviour)
     # The simulated joints have the description's viscous damping; compensate it as a drive would
     # (measured, run(Walk(robot, straight(1.2, 0.3))) with joint_damping=False here: the swing
@@ -112,21 +110,26 @@ def run(
         q, v = sim.state()
         touching = metrics.touching()
 
+        sensed: dict[str, np.ndarray] = {}
+
         def step_behaviour(robot: Robot) -> None:
             # Run by the controller between its robot update and its rows: the schedule, the
-            # phase's stack, the force bounds and the references all read this tick's state.
+            # phase's stack, the force bounds, the references and the sensed forces of the
+            # phase's compliant contacts all read this tick's state.
             nonlocal phase
             phase, s = schedule.advance(Sensed(sim.t, robot, touching))
             controller.use(behaviour.stack(phase))
             behaviour.bound_contacts(phase, s, abrupt)
             behaviour.references(phase, s, sim.t)
+            sensed.update((k, f) for k, f in behaviour.sense(sim).items() if k in phase.contacts)
 
         while pending and sim.t >= pending[0].time - 1e-9:
             p = pending.pop(0)
             sim.push(p.body, np.array(p.force, dtype=float), p.duration)
             metrics.pushes.append(p)
-        command = controller.tick(q, v, sim.t, prepare=step_behaviour)
+        command = controller.tick(q, v, sim.t, sensed=sensed, prepare=step_behaviour)
         metrics.observe(phase, command, touching)
+        behaviour.observe(sim, phase, sim.t)
         if recorder is not None and ticks % frame_every == 0:
             recorder.add_frame(q, metrics.arrows())
         sim.step(command.tau)
@@ -137,7 +140,7 @@ def run(
             next_report += 1.0
     wall = time.perf_counter() - start
     result = metrics.result(schedule, controller, wall)
-    result.update(backend=backend, transitions="abrupt" if abrupt else "ramped (5.3)")
+    result.update(behaviour.metrics(), backend=backend, transitions="abrupt" if abrupt else "ramped (5.3)")
     if recorder is not None:
         with recorder:
             metrics.draw_paths(recorder)
@@ -230,7 +233,7 @@ class Metrics:
             self.saturated_joints.update(self.robot.actuated_joints[i] for i in np.flatnonzero(at_limit))
         active = {t.name for level in self.behaviour.stack(phase).levels for t in level.tasks}
         for name, task in self.behaviour.tasks.items():
-            if name not in active or task.target is None:
+            if name not in active or getattr(task, "target", None) is None:
                 continue
             if isinstance(task, CoMTask):
                 self.errors["com"].append(float(np.linalg.norm(task.target - robot.com)))

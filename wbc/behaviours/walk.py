@@ -65,23 +65,37 @@ class Walk(Behaviour):
         )
         self._strides = {stride.name: stride for stride in self.plan.strides}
         self._lift: tuple[str, np.ndarray, np.ndarray] | None = None
-        by_side = {side: c.name for side, c in body.contacts.items()}
-        phases = []
-        for i, stride in enumerate(self.plan.strides):
+        super().__init__(
+            robot, q0, self._contacts(), self._levels(), self._phases(), optional=self._optional(),
+            ramp=double, surfaces=body.surfaces,
+        )
+
+    def _contacts(self) -> list:
+        return list(self.body.contacts.values())
+
+    def _levels(self) -> list[list]:
+        body = self.body
+        return [[body.com, *body.soles.values()], [*body.orientations, body.arms], [body.posture]]
+
+    def _optional(self) -> list[str]:
+        return [t.name for t in self.body.soles.values()]
+
+    def _phases(self) -> list[Phase]:
+        """One phase a stride: a swing phase uses its sole's task; a double support makes the
+        contact of the foot that just landed and releases the one that swings next."""
+        by_side = {side: c.name for side, c in self.body.contacts.items()}
+        strides, phases = self.plan.strides, []
+        for i, stride in enumerate(strides):
             held = tuple(by_side[s] for s in stride.support)
             if stride.swing is not None:
-                phases.append(Phase(stride.name, stride.duration, held, tasks=(body.soles[stride.swing].name,)))
+                phases.append(Phase(stride.name, stride.duration, held, tasks=(self.body.soles[stride.swing].name,)))
                 continue
-            before = self.plan.strides[i - 1] if i > 0 else None
-            after = self.plan.strides[i + 1] if i + 1 < len(self.plan.strides) else None
+            before = strides[i - 1] if i > 0 else None
+            after = strides[i + 1] if i + 1 < len(strides) else None
             making = (by_side[before.swing],) if before is not None and before.swing else ()
             releasing = (by_side[after.swing],) if after is not None and after.swing else ()
             phases.append(Phase(stride.name, stride.duration, held, releasing=releasing, making=making))
-        super().__init__(
-            robot, q0, list(body.contacts.values()),
-            [[body.com, *body.soles.values()], [*body.orientations, body.arms], [body.posture]],
-            phases, optional=[t.name for t in body.soles.values()], ramp=double, surfaces=body.surfaces,
-        )
+        return phases
 
     def references(self, phase: Phase, s: float, t: float) -> None:
         plan, body = self.plan, self.body

@@ -152,12 +152,13 @@ def ladder(spec: Ladder = LADDER) -> tuple[SceneObject, ...]:
     return rungs + rails
 
 
-def window(spec: Window = WINDOW, length: float = 4.0) -> SceneObject:
-    """A window: a vertical glass pane whose face, normal to −x, stands at ``x = spec.distance`` (m)."""
+def window(spec: Window = WINDOW, length: float = 4.0, stiffness: float | None = None, damping: float = 0.0) -> SceneObject:
+    """A window: a vertical glass pane whose face, normal to −x, stands at ``x = spec.distance`` (m);
+    with ``stiffness`` (N/m) and ``damping`` (N·s/m) it is compliant, as the PUMA's objects."""
     z0, z1 = spec.z_range
     return SceneObject(
         "window", "box", (0.005, length / 2, (z1 - z0) / 2), (spec.distance + 0.005, 0.0, (z0 + z1) / 2),
-        rgba=(0.6, 0.8, 0.95, 0.5), friction=0.3,
+        rgba=(0.6, 0.8, 0.95, 0.5), stiffness=stiffness, damping=damping, friction=0.3,
     )
 
 

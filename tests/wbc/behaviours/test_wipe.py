@@ -1,0 +1,62 @@
+"""Wiping a window (Ch. 5.4.5): the sponge on the glass under the Active Observer, in MuJoCo."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import robots
+from wbc.behaviours import run
+from wbc.behaviours.wipe import SPONGE, SPONGE_RADIUS, Wipe, aob_design
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return robots.load("humanoid")
+
+
+def test_the_sponge_is_the_ball_the_behaviour_assumes_and_touches_no_part_of_the_robot(robot):
+    model = mujoco.MjModel.from_xml_string(robot.xml)
+    sponge = model.geom("r_sponge")
+    assert sponge.size[0] == pytest.approx(SPONGE_RADIUS)
+    site = model.site(SPONGE)
+    assert sponge.bodyid[0] == site.bodyid[0]
+    np.testing.assert_allclose(sponge.pos, site.pos, atol=1e-12)  # centred at the palm site
+    body_geoms = (model.geom_contype == 1) | (model.geom_conaffinity == 1)
+    assert sponge.contype[0] & model.geom_conaffinity[body_geoms].max() == 0
+    assert sponge.conaffinity[0] & model.geom_contype[body_geoms].max() == 0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [({"force": -1.0}, "force must be > 0"), ({"force_law": "pd"}, "force_law must be one of"),
+     ({"radius": 0.5}, "radius must be in"), ({"stiffness": 0.0}, "stiffness must be > 0")],
+)
+def test_bad_settings_are_refused(robot, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        Wipe(robot, **kwargs)
+
+
+def test_the_aob_is_designed_for_the_glass_and_the_sensor():
+    design = aob_design(2000.0)
+    assert design.stiffness == 2000.0 and design.sample_time == 1e-3
+    assert design.measurement_noise == pytest.approx(0.2**2)
+
+
+def test_standing_at_the_window_the_sponge_holds_ten_newtons_while_wiping_a_circle(robot):
+    """Walk to the window, reach, press 10 N, and wipe for 2 s of the first circle."""
+    result = run(Wipe(robot), duration=8.0)
+    assert result["fell"] is False
+    assert result["force_rms_standing_N"] <= 0.5
+    assert result["contact_lost_ticks"] == 0
+    assert result["wipe_path_rms_m"] <= 0.005
+
+
+@pytest.mark.slow
+def test_the_whole_wipe_steps_sideways_while_wiping(robot):
+    result = run(Wipe(robot))
+    assert result["fell"] is False
+    assert result["steps_while_wiping"] >= 3
+    assert result["force_rms_standing_N"] <= 0.5
+    assert result["wipe_path_rms_m"] <= 0.005
