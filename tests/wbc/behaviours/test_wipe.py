@@ -44,9 +44,15 @@ def test_the_aob_is_designed_for_the_glass_and_the_sensor():
     assert design.measurement_noise == pytest.approx(0.2**2)
 
 
-def test_standing_at_the_window_the_sponge_holds_ten_newtons_while_wiping_a_circle(robot):
-    """Walk to the window, reach, press 10 N, and wipe for 2 s of the first circle."""
-    result = run(Wipe(robot), duration=8.0)
+@pytest.fixture(scope="module")
+def standing_wipe(robot, tmp_path_factory):
+    """Walk to the window, reach, press 10 N, and wipe for 2 s of the first circle, recorded."""
+    html = tmp_path_factory.mktemp("wipe") / "wipe.html"
+    return run(Wipe(robot), duration=8.0, html=html), html
+
+
+def test_standing_at_the_window_the_sponge_holds_ten_newtons_while_wiping_a_circle(standing_wipe):
+    result, _ = standing_wipe
     assert result["fell"] is False
     assert result["force_rms_standing_N"] <= 0.5
     assert result["contact_lost_ticks"] == 0
