@@ -283,7 +283,10 @@ def humanoid_window(
     ik.com(np.zeros(3), "xy")
     ik.upright("pelvis", 1e-3)
     ik.upright("torso", 1e-3)
-    ik.posture(3e-3, preferred=arm) if arm else ik.posture()
+    if arm:
+        ik.posture(3e-3, preferred=arm)
+    else:
+        ik.posture()
     y, z = window.touch
     ik.point("r_hand", np.array([window.distance, y, z]))
     ik.align("r_hand", np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), weight=0.01)

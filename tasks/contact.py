@@ -50,7 +50,10 @@ class Contact:
     orientation the contact frame should have on its surface, ``level_gains`` (K_p 1/s², K_d
     1/s) how hard its tilt is driven there (see the module docstring). ``rotation`` (3×3) turns the robot frame into the
     contact frame when the frame's z axis is not the contact normal (e.g. a palm frame whose z
-    points out of the palm, towards the environment: ``rotation = diag(1, −1, −1)``).
+    points out of the palm, towards the environment: ``rotation = diag(1, −1, −1)``). ``surface``
+    (3×3 world rotation, or None) fixes the contact frame to the environment's instead, its z the
+    surface's normal towards the robot, whatever the robot frame's orientation (a ball touching
+    a wall touches it along the wall's normal however the ball turns); give one of the two.
     """
 
     frame: str
@@ -67,15 +70,20 @@ class Contact:
     grasp: bool = False
     level: np.ndarray | None = None
     level_gains: tuple[float, float] = (100.0, 20.0)
+    surface: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.name = self.name or f"contact:{self.frame}"
         self.check()
-        if self.rotation is not None:
-            self.rotation = np.asarray(self.rotation, dtype=float)
-            R = self.rotation
+        if self.rotation is not None and self.surface is not None:
+            raise ValueError(f"contact {self.name!r}: give rotation (robot frame) or surface (world), not both")
+        for name in ("rotation", "surface"):
+            if getattr(self, name) is None:
+                continue
+            R = np.asarray(getattr(self, name), dtype=float)
             if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
-                raise ValueError(f"contact {self.name!r}: rotation must be a 3×3 rotation matrix")
+                raise ValueError(f"contact {self.name!r}: {name} must be a 3×3 rotation matrix")
+            setattr(self, name, R)
 
     def check(self) -> None:
         """Check the contact's parameters (run at construction and whenever one has changed,
@@ -119,6 +127,8 @@ class Contact:
 
     def orientation(self, robot: Robot) -> np.ndarray:
         """World rotation of the contact frame (its z axis the contact normal)."""
+        if self.surface is not None:
+            return self.surface
         R = robot.frame_placement(self.frame).rotation
         return R if self.rotation is None else R @ self.rotation
 

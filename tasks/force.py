@@ -10,6 +10,7 @@ environment, N (positive when pressing).
 from __future__ import annotations
 
 import inspect
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
@@ -27,6 +28,35 @@ class ForceLaw(Protocol):
     (:class:`tasks.aob.AOBController`) and the PI baseline (:class:`tasks.pid_force.PIDForceController`)."""
 
     def step(self, f_desired: float, f_measured: float) -> Any: ...
+
+
+@dataclass(frozen=True)
+class DampedOutput:
+    """One step of :class:`DampedForceLaw`: ``command`` (with the damping, m/s²) and the law's own output."""
+
+    command: float
+    law: Any
+
+
+class DampedForceLaw:
+    """A force law plus the velocity damping of (2.19): ``f* = u − k_d ϑ``, ``damping`` k_d in 1/s.
+
+    ``step`` takes ``velocity`` ϑ (the contact point's velocity into the surface, m/s; a
+    :class:`ContactForceTask` passes it) and hands it on to a law whose own ``step`` takes it
+    (the PI law's damping gain).
+    """
+
+    def __init__(self, law: ForceLaw, damping: float):
+        self.law = law
+        self.damping = float(damping)
+        self._law_takes_velocity = "velocity" in inspect.signature(law.step).parameters
+
+    def step(self, f_desired: float, f_measured: float, velocity: float = 0.0) -> DampedOutput:
+        if self._law_takes_velocity:
+            out = self.law.step(f_desired, f_measured, velocity=velocity)
+        else:
+            out = self.law.step(f_desired, f_measured)
+        return DampedOutput(float(out.command) - self.damping * velocity, out)
 
 
 class ContactForceTask(Task):

@@ -156,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--live", action="store_true", help="show it live in Meshcat (served on 127.0.0.1)")
     demo.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the behaviour's length + 1 s; stand 3 s)")
     demo.add_argument("--push", type=float, default=None, help="push the torso with this force, N (default: no push)")
-    demo.add_argument("--push-time", type=float, default=None, help="when the push starts, s (default: stand 1 s, walk mid-way, jump 0.5 s)")
+    demo.add_argument("--push-time", type=float, default=None, help="when the push starts, s (default: stand 1 s, walk and wipe mid-way, jump 0.5 s)")
     demo.add_argument("--push-duration", type=float, default=0.1, help="how long the push lasts, s (default 0.1)")
     demo.add_argument("--push-direction", choices=["x", "y"], default=None, help="x: from behind, y: from the right side (default x; --find-limit: both)")
     demo.add_argument("--find-limit", action="store_true", help="stand: search the largest push survived (bisection, 10 N)")

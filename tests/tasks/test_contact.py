@@ -118,3 +118,19 @@ def test_a_level_reference_turns_the_contact_flat_on_its_tilt_rows_only(load_rob
     assert got[5] == 0.0 and np.all(got[:3] == 0.0)  # yaw and translation rows untouched
     line = Contact("l_sole", "line", size=(0.0, 0.11), level=plane.level)
     assert line.stabilisation(robot).shape == (5,) and line.stabilisation(robot)[4] == 0.0  # ry is free on a line
+
+
+def test_a_contact_on_a_surface_keeps_the_surface_frame_however_the_robot_frame_turns(load_robot):
+    robot = load_robot("humanoid")
+    wall = np.array([[0.0, 0.0, -1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])  # normal −x, towards the robot
+    on_wall = Contact("r_hand", "point", stiffness=1000.0, surface=wall)
+    turning = Contact("r_hand", "point", stiffness=1000.0)
+    for q in (robot.configuration("stand"), robot.configuration("window")):
+        robot.update(q, np.zeros(robot.nv))
+        np.testing.assert_allclose(on_wall.orientation(robot), wall)
+        np.testing.assert_allclose(on_wall.jacobian(robot)[:3], wall.T @ robot.frame_jacobian("r_hand")[:3])
+    assert not np.allclose(turning.orientation(robot), wall)
+    with pytest.raises(ValueError, match="not both"):
+        Contact("r_hand", "point", rotation=np.eye(3), surface=wall)
+    with pytest.raises(ValueError, match="surface must be a 3×3 rotation"):
+        Contact("r_hand", "point", surface=2 * np.eye(3))

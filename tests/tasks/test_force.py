@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tasks.contact import Contact
-from tasks.force import ContactForceTask
+from tasks.force import ContactForceTask, DampedForceLaw
 
 FLIP = np.diag([1.0, -1.0, -1.0])
 
@@ -51,3 +51,26 @@ def test_row_is_the_contact_normal_and_asks_for_minus_u(load_robot, random_state
 def test_force_task_needs_a_compliant_contact():
     with pytest.raises(ValueError, match="the contact must be compliant"):
         ContactForceTask(Contact("probe_tip", "point"), Recorder(0.0, False))
+
+
+class _Output:
+    def __init__(self, command):
+        self.command = command
+
+
+@pytest.mark.parametrize("with_velocity", [False, True])
+def test_the_damped_law_subtracts_kd_times_the_velocity_and_passes_it_on(load_robot, random_state, with_velocity):
+    """(2.19): f* = u − k_d ϑ, ϑ the velocity into the surface the force task measures."""
+    robot = load_robot("puma560", "probe")
+    q, v = random_state(robot)
+    robot.update(q, v)
+    contact = Contact("probe_tip", "point", stiffness=2000.0, rotation=FLIP)
+    inner = Recorder(_Output(3.0), with_velocity)
+    task = ContactForceTask(contact, DampedForceLaw(inner, damping=60.0), desired=12.0)
+    task.measure(8.0)
+    rows = task.rows(robot)
+    velocity = -(contact.jacobian(robot)[2] @ v)
+    assert task.output.command == pytest.approx(3.0 - 60.0 * velocity)
+    np.testing.assert_allclose(rows.desired, [-(3.0 - 60.0 * velocity)])
+    assert task.output.law.command == 3.0
+    assert inner.calls[-1][2] == (pytest.approx(velocity) if with_velocity else None)

@@ -106,23 +106,24 @@ def run(
     start = time.perf_counter()
     next_report = 1.0
     phase = schedule.phase
+    touching: frozenset[str] = frozenset()
+    sensed: dict[str, np.ndarray] = {}
+
+    def step_behaviour(robot: Robot) -> None:
+        # Run by the controller between its robot update and its rows: the schedule, the
+        # phase's stack, the force bounds, the references and the sensed forces of the
+        # phase's compliant contacts all read this tick's state.
+        nonlocal phase
+        phase, s = schedule.advance(Sensed(sim.t, robot, touching))
+        controller.use(behaviour.stack(phase))
+        behaviour.bound_contacts(phase, s, abrupt)
+        behaviour.references(phase, s, sim.t)
+        sensed.clear()
+        sensed.update((k, f) for k, f in behaviour.sense(sim).items() if k in phase.contacts)
+
     while sim.t < duration - 1e-9:
         q, v = sim.state()
         touching = metrics.touching()
-
-        sensed: dict[str, np.ndarray] = {}
-
-        def step_behaviour(robot: Robot) -> None:
-            # Run by the controller between its robot update and its rows: the schedule, the
-            # phase's stack, the force bounds, the references and the sensed forces of the
-            # phase's compliant contacts all read this tick's state.
-            nonlocal phase
-            phase, s = schedule.advance(Sensed(sim.t, robot, touching))
-            controller.use(behaviour.stack(phase))
-            behaviour.bound_contacts(phase, s, abrupt)
-            behaviour.references(phase, s, sim.t)
-            sensed.update((k, f) for k, f in behaviour.sense(sim).items() if k in phase.contacts)
-
         while pending and sim.t >= pending[0].time - 1e-9:
             p = pending.pop(0)
             sim.push(p.body, np.array(p.force, dtype=float), p.duration)
@@ -172,8 +173,8 @@ class Metrics:
       sole's edge (the foot tipping);
     * ``torque_jump_max`` (and where): the largest tick-to-tick change of any commanded torque,
       N·m; ``saturation_ticks`` (and ``saturated_joints``): ticks with a torque at its limit;
-    * ``contact_slide_max_m``: the farthest a contact frame moved along its surface while held
-      (from where it was when its phase made it); ``posture_error_max_rad``: the largest joint
+    * ``contact_slide_max_m``: the farthest a rigid contact's frame moved along its surface
+      while held (from where it was when its phase made it); ``posture_error_max_rad``: the largest joint
       deviation from the starting configuration ``q0`` (for walking, large by design);
     * ``tick_ms`` median and p90 of ``Controller.tick``, ``real_time_factor`` simulated over wall
       time, the HQP's stage counts, the phases entered and any that overran, and the first five
@@ -247,11 +248,11 @@ class Metrics:
         self.lowest_max = max(self.lowest_max, lowest)
         joints = robot.q[robot.nq - robot.k :] - self.behaviour.q0[robot.nq - robot.k :]
         self.posture_error = max(self.posture_error, float(np.abs(joints).max()))
-        for name in self.behaviour.contacts:
-            if name not in phase.contacts:
+        for name, contact in self.behaviour.contacts.items():
+            if name not in phase.contacts or not contact.rigid:  # a compliant contact may slide (a sponge wiping)
                 self._held_at.pop(name, None)
                 continue
-            where = robot.frame_placement(self.behaviour.contacts[name].frame).translation[:2]
+            where = robot.frame_placement(contact.frame).translation[:2]
             start = self._held_at.setdefault(name, where.copy())
             self.slide = max(self.slide, float(np.linalg.norm(where - start)))
         self.com_path.append(robot.com.copy())
@@ -277,7 +278,7 @@ class Metrics:
                 continue
             force = sum(p.force_world for p in mine)
             placement = self.robot.frame_placement(c.frame)
-            normal = placement.rotation[:, 2] if c.rotation is None else (placement.rotation @ c.rotation)[:, 2]
+            normal = c.orientation(self.robot)[:, 2]
             fn = float(force @ normal)
             if fn <= LOADED * self.weight:
                 continue

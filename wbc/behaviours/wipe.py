@@ -23,13 +23,12 @@ from robots import Robot
 from robots.configurations import WINDOW, Window, humanoid_window
 from tasks.aob import AOBController, AOBDesign
 from tasks.contact import Contact
-from tasks.force import ContactForceTask
+from tasks.force import ContactForceTask, DampedForceLaw
 from tasks.motion import FrameTask, PostureTask
 from tasks.pid_force import PIDForceController, PIDForceDesign
 from wbc.behaviours.behaviour import Phase
 from wbc.behaviours.gait import Move, sideways, smooth, straight
 from wbc.behaviours.walk import Walk
-from wbc.experiments.puma_force import DampedForceLaw
 from wbc.sim.scenes import ground, window
 
 WINDOW_STIFFNESS = 5000.0
@@ -142,17 +141,19 @@ class Wipe(Walk):
         robot.update(q0, np.zeros(robot.nv))
         self.facing = FrameTask(SPONGE, pin.SE3(robot.frame_placement(SPONGE).rotation, np.zeros(3)), axes=("ry", "rz"),
                                 kp=30.0, kd=10.0, weight=FACING_WEIGHT, name="palm-facing")
-        self.palm = Contact(SPONGE, "point", stiffness=stiffness, name="contact:sponge")
+        # The sponge's contact frame is the glass's, whatever the palm's tilt (a ball touches the
+        # glass straight below its centre).
+        self.palm = Contact(SPONGE, "point", stiffness=stiffness, surface=GLASS_FRAME, name="contact:sponge")
         design = aob_design(stiffness)
         law = AOBController(design) if force_law == "aob" else PIDForceController(PIDForceDesign.matching(design))
         self.force_law = force_law
-        self.law = DampedForceLaw(law, VELOCITY_DAMPING)
-        self.press = ContactForceTask(self.palm, self.law, name="sponge-force")
+        self.press = ContactForceTask(self.palm, DampedForceLaw(law, VELOCITY_DAMPING), name="sponge-force")
         self.path = FrameTask(SPONGE, axes=("y", "z"), kp=400.0, kd=40.0, name="sponge-path")
         self.reach = FrameTask(SPONGE, axes=("x", "y", "z"), kp=100.0, kd=20.0, name="sponge-reach")
         self._rng = np.random.default_rng(seed)
         self._reach_from: np.ndarray | None = None
-        self._errors: dict[str, list[float]] = {"force": [], "force while standing": [], "force while stepping": [], "path": []}
+        self._errors: dict[str, list[float]] = {"standing": [], "stepping": [], "path": []}
+        self._on_glass = np.zeros(3)
         self._wiping_steps = 0
         self._wiping_since: float | None = None
         self._last_phase = ""
@@ -185,7 +186,7 @@ class Wipe(Walk):
         out: list[Phase] = []
         for phase in super()._phases():
             stride = self._strides[phase.name]
-            if any(self.palm.name in p.contacts for p in out):
+            if out and self.palm.name in out[-1].contacts:
                 parts = [replace(phase, contacts=(*phase.contacts, self.palm.name), tasks=(*phase.tasks, *ON_GLASS))]
             elif stride.swing is None and stride.duration > self.settle + self.reach_time + self.press_time:
                 parts = self._at_window(phase)
@@ -208,13 +209,9 @@ class Wipe(Walk):
 
     def references(self, phase: Phase, s: float, t: float) -> None:
         super().references(phase, s, t)
-        robot = self.robot
-        # The sponge's contact frame is the glass's, whatever the palm's tilt (a ball touches the
-        # glass straight below its centre).
-        self.palm.rotation = robot.frame_placement(SPONGE).rotation.T @ GLASS_FRAME
         if phase.name.endswith(": reach"):
             if self._reach_from is None:
-                self._reach_from = robot.frame_placement(SPONGE).translation.copy()
+                self._reach_from = self.robot.frame_placement(SPONGE).translation.copy()
             goal = self._circle(t, 0.0)[0] - np.array([APPROACH, 0.0, 0.0])
             blend, rate, _ = smooth(s / phase.duration)
             self.reach.target = pin.SE3(np.eye(3), self._reach_from + blend * (goal - self._reach_from))
@@ -224,7 +221,6 @@ class Wipe(Walk):
             return
         pressing = phase.name.endswith(": press")
         self.press.desired = self.force * (smooth(s / phase.duration)[0] if pressing else 1.0)
-        self.law.velocity = float(-GLASS_FRAME[:, 2] @ robot.frame_velocity(SPONGE)[:3])
         if self._wiping_since is None and not pressing:
             self._wiping_since = t
         angle, rate, spin = self._angle(t)
@@ -266,19 +262,16 @@ class Wipe(Walk):
         return point, velocity, acceleration
 
     def sense(self, sim) -> dict[str, np.ndarray]:
-        """The wrist sensor: the hand's contact force on the glass, in the glass frame, with noise."""
-        return {self.palm.name: GLASS_FRAME.T @ self._glass_force(sim) + self._rng.normal(0.0, SENSOR_NOISE, 3)}
-
-    def _glass_force(self, sim) -> np.ndarray:
-        """The force (N, world) of the hand on the window: the sum over the hand's contacts with it."""
-        return -sum((c.force_world for c in sim.contacts() if c.body == "r_hand" and c.other == "window"), np.zeros(3))
+        """The wrist sensor: the hand's contact force on the glass (the sum over the hand's
+        contacts with the window, kept for :meth:`observe`), in the glass frame, with noise."""
+        self._on_glass = -sum((c.force_world for c in sim.contacts() if c.body == "r_hand" and c.other == "window"), np.zeros(3))
+        return {self.palm.name: GLASS_FRAME.T @ self._on_glass + self._rng.normal(0.0, SENSOR_NOISE, 3)}
 
     def observe(self, sim, phase: Phase, t: float) -> None:
         if self._wiping_since is None or "sponge-force" not in phase.tasks:
             return
-        pressing = float(-GLASS_FRAME[:, 2] @ self._glass_force(sim))
-        self._errors["force"].append(pressing - self.press.desired)
-        self._errors["force while standing" if phase.name.endswith(": wipe") else "force while stepping"].append(pressing - self.press.desired)
+        pressing = float(-GLASS_FRAME[:, 2] @ self._on_glass)  # this tick's, read by sense
+        self._errors["standing" if phase.name.endswith(": wipe") else "stepping"].append(pressing - self.press.desired)
         self._lost += pressing <= 0.0
         self._errors["path"].append(float(np.linalg.norm(self.path.error(self.robot)[1:3])))
         if phase.making and phase.name != self._last_phase:
@@ -286,13 +279,14 @@ class Wipe(Walk):
         self._last_phase = phase.name
 
     def metrics(self) -> dict:
-        rms = {k: float(np.sqrt(np.mean(np.square(v)))) if v else None for k, v in self._errors.items()}
+        errors = {**self._errors, "force": self._errors["standing"] + self._errors["stepping"]}
+        rms = {k: float(np.sqrt(np.mean(np.square(v)))) if v else None for k, v in errors.items()}
         return {
             "force_law": self.force_law,
             "force_N": self.force,
             "force_rms_N": rms["force"],
-            "force_rms_standing_N": rms["force while standing"],
-            "force_rms_stepping_N": rms["force while stepping"],
+            "force_rms_standing_N": rms["standing"],
+            "force_rms_stepping_N": rms["stepping"],
             "contact_lost_ticks": self._lost,
             "wipe_path_rms_m": rms["path"],
             "steps_while_wiping": self._wiping_steps,

@@ -21,7 +21,7 @@ The loop, tick ``k`` at ``t_k = k h``
    state).
 3. The law's command ``u`` (the ``u`` of (2.24), m/s²) plus the velocity damping of (2.19),
    ``f* = u − k_d ϑ``, ``ϑ`` the tip velocity along the pressing direction from the encoders
-   (:class:`DampedForceLaw`). The PI law also gets ``ϑ`` for its own damping gain.
+   (:class:`tasks.force.DampedForceLaw`, fed ``ϑ`` by the force task). The PI law also gets ``ϑ`` for its own damping gain.
 4. The controller's torque, applied by the simulation ``sim_dead_time`` later and held for ``h``.
 
 What the force law's plant is
@@ -71,7 +71,7 @@ import robots
 from robots import Robot
 from tasks.aob import AOBController, AOBDesign
 from tasks.contact import Contact
-from tasks.force import ContactForceTask
+from tasks.force import ContactForceTask, DampedForceLaw, DampedOutput
 from tasks.motion import FrameTask
 from tasks.noise_estimator import NoiseVarianceEstimator
 from tasks.pid_force import PIDForceController, PIDForceDesign
@@ -218,34 +218,6 @@ def loop_damping(config: LoopConfig) -> float:
     """The damping ``k_d`` of the plant (2.24) the force sees [1/s]: commanded + the joints' viscous."""
     robot, q0 = puma()
     return config.velocity_damping + joint_damping_along_normal(robot, q0)
-
-
-@dataclass(frozen=True)
-class DampedOutput:
-    """One step of :class:`DampedForceLaw`: ``command`` (with the damping, m/s²) and the law's own output."""
-
-    command: float
-    law: Any
-
-
-class DampedForceLaw:
-    """A force law plus the velocity damping of (2.19): ``f* = u − k_d ϑ``.
-
-    ``velocity`` (the tip velocity along the pressing direction, m/s) is set before each tick. A
-    :class:`~tasks.pid_force.PIDForceController` also receives it for its own damping term.
-    """
-
-    def __init__(self, law: AOBController | PIDForceController, damping: float):
-        self.law = law
-        self.damping = float(damping)
-        self.velocity = 0.0
-
-    def step(self, f_desired: float, f_measured: float) -> DampedOutput:
-        if isinstance(self.law, PIDForceController):
-            out = self.law.step(f_desired, f_measured, velocity=self.velocity)
-        else:
-            out = self.law.step(f_desired, f_measured)
-        return DampedOutput(float(out.command) - self.damping * self.velocity, out)
 
 
 @dataclass
@@ -422,7 +394,6 @@ class PumaForceRig:
             else:
                 on_robot = sum((c.force_world for c in points), np.zeros(3))
                 on_env = rotation.T @ -on_robot + rng.normal(0.0, cfg.force_noise_std, 3)
-            damped.velocity = -float(contact.jacobian(robot)[2] @ v)
             force.desired = float(desired(t))
             command = controller.tick(q, v, t, sensed={contact.name: on_env})
             warnings += bool(command.warning)
