@@ -302,6 +302,31 @@ def puma_tool_above(robot: Robot, surface: Surface = PUMA_SURFACE) -> np.ndarray
     return ik.solve("probe_above")
 
 
+TWOBAR_SPHERE_RADIUS = 0.010
+"""Radius of the two-bar tool's round tips (m), ``robots/descriptions/puma560_twobar.xml``."""
+
+
+TWOBAR_TILT = np.radians(-30.0)
+"""Tilt of the two-bar tool about world y at ``twobar_contact`` (rad): the table bar points down
+and back, the board bar forward and down. Upright, the board's contact depended on the wrist's
+turn through a 9 cm lever only (the rows of three contacts and the link-3 point along its link had
+a smallest singular value of 0.031 m/rad; tilted, 0.117)."""
+
+
+def puma_twobar_contact(robot: Robot, surface: Surface = PUMA_SURFACE) -> np.ndarray:
+    """The two-bar tool touching the surface (Fig. 4.2): the table bar's sphere resting on it at
+    ``surface.point_xy``, the tool tilted by ``TWOBAR_TILT`` in the x–z plane, the board bar
+    pointing forward (world +x) to a vertical board."""
+    ik = _IK(robot, seed=PUMA_NOMINAL | {"joint6": np.pi / 2})
+    target = puma_surface_origin(robot) + np.array([*surface.point_xy, surface.height + TWOBAR_SPHERE_RADIUS])
+    tool_axis = np.array([np.sin(TWOBAR_TILT), 0.0, -np.cos(TWOBAR_TILT)])
+    board_bar = np.array([np.cos(TWOBAR_TILT), 0.0, np.sin(TWOBAR_TILT)])
+    ik.point("bar_table_centre", target)
+    ik.align("bar_table_centre", np.array([0, 0, 1.0]), tool_axis)
+    ik.align("bar_board_centre", np.array([0, 0, 1.0]), board_bar)
+    return ik.solve("twobar_contact")
+
+
 def puma_surface_origin(robot: Robot) -> np.ndarray:
     """World position (m) of the PUMA pedestal's foot at the neutral configuration.
 
@@ -322,4 +347,4 @@ def solvers_for(name: str, tool: str | None) -> dict[str, Callable[[Robot], np.n
             "ladder": humanoid_ladder,
             "window": humanoid_window,
         }
-    return {"probe_above": puma_tool_above} if tool == "probe" else {}
+    return {"probe": {"probe_above": puma_tool_above}, "twobar": {"twobar_contact": puma_twobar_contact}}.get(tool, {})

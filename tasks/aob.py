@@ -511,6 +511,18 @@ class AOBController:
         """Copy of ``P_k`` (2.50)."""
         return self._p.copy()
 
+    def redesign(self, design: AOBDesign) -> None:
+        """Continue with ``design`` (e.g. the same loop for a new stiffness estimate, Ch. 3.2.1),
+        keeping the state estimate, its covariance and the last command: the states (force [N],
+        force rate [N/s], delayed commands and active state [m/s²]) mean the same in both designs.
+
+        Raises:
+            ValueError: if ``design`` has another number of states (another dead time).
+        """
+        n = self._design.model.phi.shape[0]
+        require(design.model.phi.shape[0] == n, "design", design, f"must have {n} states, as the current one")
+        self._design = design
+
     def reset(self, f0: float = 0.0) -> None:
         """Restart at rest at contact force ``f0`` [N].
 

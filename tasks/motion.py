@@ -147,7 +147,8 @@ class PostureTask(Task):
     """Joint posture of a subset of the actuated joints (all by default); ``target`` in rad or m.
 
     Its rows are the selected rows of the identity (the thesis's posture in the null space, (3.8),
-    when it is the lowest level).
+    when it is the lowest level). ``velocity`` and ``acceleration`` (arrays over the task's joints,
+    rad/s and rad/s², or None for zero) are the references' feed-forward along a trajectory.
     """
 
     def __init__(
@@ -165,6 +166,8 @@ class PostureTask(Task):
         self.kp, self.kd, self.weight = kp, kd, weight
         self.joints = None if joints is None else tuple(joints)
         self.target = target
+        self.velocity: np.ndarray | None = None
+        self.acceleration: np.ndarray | None = None
         self._index: np.ndarray | None = None
 
     def validate(self, robot: Robot) -> None:
@@ -197,7 +200,9 @@ class PostureTask(Task):
             for joint, value in self.target.items():
                 target[names.index(joint)] = value
             self.target = target
-        command = self.kp * (np.asarray(self.target) - q) - self.kd * v
+        velocity = 0.0 if self.velocity is None else np.asarray(self.velocity, dtype=float)
+        acceleration = 0.0 if self.acceleration is None else np.asarray(self.acceleration, dtype=float)
+        command = acceleration + self.kp * (np.asarray(self.target) - q) + self.kd * (velocity - v)
         return TaskRows(self.name, self._J, self._drift, command)
 
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import shutil
+import subprocess
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -60,3 +63,24 @@ def random_state(rng: np.random.Generator) -> Callable[[robots.Robot], tuple[np.
         return q, rng.normal(size=robot.nv)
 
     return draw
+
+
+@pytest.fixture
+def screenshot(tmp_path) -> Callable[[Path, int], np.ndarray]:
+    """``screenshot(html, budget_ms)``: the page in headless Chromium after ``budget_ms`` of its
+    virtual time, 800 × 600, as an (h, w, 3) int array; the test is skipped where there is no Chromium."""
+    browser = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
+    if browser is None:
+        pytest.skip("no Chromium on this machine (apt install chromium)")
+    from PIL import Image
+
+    def shoot(html: Path, budget_ms: int) -> np.ndarray:
+        png = tmp_path / f"shot{budget_ms}.png"
+        subprocess.run(
+            [browser, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--hide-scrollbars",
+             f"--virtual-time-budget={budget_ms}", "--window-size=800,600", f"--screenshot={png}", html.as_uri()],
+            check=True, capture_output=True, timeout=120,
+        )
+        return np.asarray(Image.open(png).convert("RGB"), dtype=int)
+
+    return shoot

@@ -96,15 +96,39 @@ def _demo(args: argparse.Namespace) -> int:
     return 1 if result["fell"] else 0
 
 
+EXPERIMENT_CASES = {
+    "force-steps": ("known", ["known", "various", "unknown", "rigid"]),
+    "multicontact": ("ee2", ["ee2", "links3-static", "links3-moving"]),
+}
+
+
 def _experiment(args: argparse.Namespace) -> int:
+    if args.case is not None and args.name not in EXPERIMENT_CASES:
+        raise ValueError(f"--case is for {sorted(EXPERIMENT_CASES)}, not {args.name}")
+    if args.name in EXPERIMENT_CASES:
+        default, cases = EXPERIMENT_CASES[args.name]
+        case = default if args.case is None else args.case
+        if case not in cases:
+            raise ValueError(f"--case {case!r} is not a case of {args.name}: use one of {cases}")
     if args.name == "margins":
         from wbc.experiments import margins
 
         result = margins.run(plot_path=args.plot)
-    else:
+    elif args.name == "force-steps":
         from wbc.experiments import force_steps
 
-        result = force_steps.run(args.case, controller=args.controller, plot_path=args.plot, quick=args.quick)
+        result = force_steps.run(case, controller=args.controller, plot_path=args.plot, quick=args.quick)
+    else:
+        from wbc.experiments import multicontact
+
+        result = multicontact.run(
+            case,
+            noise_estimation=not args.no_noise_estimation,
+            backend=args.backend,
+            plot_path=args.plot,
+            progress=lambda message: print(message, file=sys.stderr, flush=True),
+            duration=args.duration,
+        )
     _print(result, args.json)
     return 0
 
@@ -167,12 +191,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     experiment = sub.add_parser("experiment", help="reproduce the thesis's analyses and experiments")
     experiment.add_argument(
-        "name", choices=["margins", "force-steps"],
+        "name", choices=["margins", "force-steps", "multicontact"],
         help="margins: AOB gain/phase margins against the stiffness ratio and the critical ratio (Figs. 2.6–2.8); "
-        "force-steps: the PUMA560 force-step experiments in MuJoCo (Figs. 2.11–2.14)",
+        "force-steps: the PUMA560 force-step experiments in MuJoCo (Figs. 2.11–2.14); "
+        "multicontact: multi-link multi-contact force control on the PUMA560 (Figs. 4.5–4.14)",
     )
-    experiment.add_argument("--case", choices=["known", "various", "unknown", "rigid"], default="known",
-                            help="force-steps: the environment case (Ch. 2.4.2–2.4.4)")
+    experiment.add_argument("--case", default=None,
+                            help="force-steps: known | various | unknown | rigid (Ch. 2.4.2–2.4.4, default known); "
+                            "multicontact: ee2 | links3-static | links3-moving (Ch. 4.4.1–4.4.2, default ee2)")
+    experiment.add_argument("--no-noise-estimation", action="store_true",
+                            help="multicontact: keep the AOB's R at the static 0.6 N² instead of estimating it online (Ch. 4.3)")
+    experiment.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="multicontact: the back-end (default hqp)")
+    experiment.add_argument("--duration", type=float, default=None, help="multicontact: simulated time, s (default: the case's)")
     experiment.add_argument("--controller", choices=["aob", "pid", "both"], default="both", help="force-steps: the law")
     experiment.add_argument("--quick", action="store_true", help="force-steps: fewer, shorter steps")
     experiment.add_argument("--plot", metavar="FILE", help="write the figure (PNG, written atomically)")

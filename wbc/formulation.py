@@ -16,6 +16,7 @@ import numpy as np
 from robots import Robot
 from tasks.base import TaskRows
 from tasks.contact import Contact
+from tasks.contact_space import ContactSpaceForceTask
 from tasks.force import ContactForceTask
 from tasks.stack import Stack
 
@@ -81,26 +82,42 @@ def build(
 
     ``sensed`` maps a compliant contact's name to its measured force (its ``dim`` components in
     the contact frame, on the environment); a force task on that contact reads its normal
-    component. A compliant contact without a measurement counts as unloaded.
+    component (a contact-space force task, those of its contacts), and the force enters the
+    dynamics as known, ``b += J_ccᵀ f``, its normal component replaced by the force law's estimate
+    where a contact-space force task says so (``compensate="estimate"``, the f̂_c of (4.14)). A
+    compliant contact without a measurement counts as unloaded.
     """
     sensed = dict(sensed or {})
     unknown = sorted(set(sensed) - {c.name for c in stack.contacts})
     if unknown:
         raise KeyError(f"sensed forces for unknown contacts {unknown}; contacts: {[c.name for c in stack.contacts]}")
     b = robot.b + robot.model.damping * robot.v if joint_damping else robot.b.copy()
+    forces = {}
     for contact in stack.contacts:
         if contact.rigid or contact.name not in sensed:
             continue
-        force = np.asarray(sensed[contact.name], dtype=float)
+        force = np.array(sensed[contact.name], dtype=float)
         if force.shape != (contact.dim,):
             raise ValueError(f"sensed force of {contact.name!r} must have {contact.dim} components, got {force.shape}")
-        if np.all(np.isfinite(force)):
-            b += contact.jacobian(robot).T @ force
+        forces[contact.name] = (contact, force)
     for level in stack.levels:
         for task in level.tasks:
             if isinstance(task, ContactForceTask):
                 measured = sensed.get(task.contact.name)
                 task.measure(float("nan") if measured is None else -float(measured[task.contact.normal_row()]))
+            elif isinstance(task, ContactSpaceForceTask):
+                task.read(sensed)
+    levels = [[task.rows(robot) for task in level.tasks] for level in stack.levels]
+    for level in stack.levels:
+        for task in level.tasks:
+            if isinstance(task, ContactSpaceForceTask):
+                for name, estimate in task.compensated_forces().items():
+                    if name in forces and np.isfinite(estimate):
+                        contact, force = forces[name]
+                        force[contact.normal_row()] = -estimate
+    for contact, force in forces.values():
+        if np.all(np.isfinite(force)):
+            b += contact.jacobian(robot).T @ force
     rigid = stack.rigid_contacts
     slices, start = {}, 0
     for c in rigid:
@@ -108,6 +125,5 @@ def build(
         start += c.dim
     Jc = np.vstack([c.jacobian(robot) for c in rigid]) if rigid else np.zeros((0, robot.nv))
     drift = np.concatenate([c.drift(robot) - c.stabilisation(robot) for c in rigid]) if rigid else np.zeros(0)
-    levels = [[task.rows(robot) for task in level.tasks] for level in stack.levels]
     weights = [np.concatenate([np.full(r.dim, t.weight) for r, t in zip(rows, level.tasks)]) for rows, level in zip(levels, stack.levels)]
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)

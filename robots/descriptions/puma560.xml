@@ -149,6 +149,9 @@
                   size="0.035" contype="0" conaffinity="0" group="1" rgba="0.9 0.88 0.8 1"/>
             <geom name="link3_forearm_col" type="capsule"
                   fromto="0.0203 -0.04 0.15005 0.0203 0.33 0.15005" size="0.035" group="3"/>
+            <!-- contact point of the multi-link experiment (Ch. 4.4.2): on the forearm's axis, 0.2 m
+                 from joint 4's axis; z along the forearm (towards the wrist) -->
+            <site name="link3_contact" pos="0.0203 0.2 0.15005" quat="1 -1 0 0" size="0.006"/>
 
             <body name="link4" pos="0.0203 0 0.15005" quat="1 -1 0 0">
               <joint name="joint4" type="hinge" axis="0 0 1" pos="0 0 0"

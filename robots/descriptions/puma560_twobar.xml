@@ -16,7 +16,10 @@
   it).  The board tip is 0.21 m above the table tip.
   Sites, defined like the probe tip (furthest point of the sphere along its bar, z axis along the
   bar, outward): `bar_table_tip` at (0, 0, 0.245), z = flange z; `bar_board_tip` at
-  (0.16, 0, 0.035), z = flange x (quat = rotation of +pi/2 about y).
+  (0.16, 0, 0.035), z = flange x (quat = rotation of +pi/2 about y). `bar_table_centre` and
+  `bar_board_centre`, the same axes at the spheres' centres: the multi-contact experiment's contact
+  points (Ch. 4.4), since a sphere's centre moves along a surface's normal exactly as the sphere's
+  point touching it, however the sphere turns.
   Masses (estimates): hub 0.06, aluminium rods 0.058 and 0.0397, steel spheres 0.033 each,
   total 0.2237 kg; explicit inertial = their composite (full tensor about the CoM).
   Only the two spheres collide (group 3); the rest is visual (group 1, contype = conaffinity = 0),
@@ -46,5 +49,7 @@
     </body>
     <site name="bar_table_tip" pos="0 0 0.245" size="0.004"/>
     <site name="bar_board_tip" pos="0.16 0 0.035" quat="1 0 1 0" size="0.004"/>
+    <site name="bar_table_centre" pos="0 0 0.235" size="0.004"/>
+    <site name="bar_board_centre" pos="0.15 0 0.035" quat="1 0 1 0" size="0.004"/>
   </worldbody>
 </mujoco>

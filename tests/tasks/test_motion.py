@@ -72,6 +72,18 @@ def test_posture_task_on_a_joint_subset(load_robot, random_state):
     assert rows.desired[1] == pytest.approx(0.0)
 
 
+def test_posture_task_feeds_its_trajectory_forward(load_robot, random_state):
+    robot = load_robot("humanoid")
+    q, v = random_state(robot)
+    robot.update(q, v)
+    task = PostureTask(joints=["l_knee"], kp=4.0, kd=3.0)
+    task.validate(robot)
+    task.target = np.array([q[7 + robot.actuated_joints.index("l_knee")]])
+    task.velocity, task.acceleration = np.array([0.5]), np.array([2.0])
+    knee_rate = v[6 + robot.actuated_joints.index("l_knee")]
+    assert task.rows(robot).desired[0] == pytest.approx(2.0 + 3.0 * (0.5 - knee_rate))
+
+
 def test_bad_task_parameters_say_what_is_allowed(load_robot):
     robot = load_robot("humanoid")
     with pytest.raises(ValueError, match="axes must be distinct names from"):

@@ -46,6 +46,12 @@ def test_experiment_force_steps_quick_json(capsys, tmp_path):
     assert figure.stat().st_size > 1000
 
 
+def test_experiment_multicontact_case_belongs_to_its_experiment(capsys):
+    assert main(["experiment", "multicontact", "--case", "known"]) == 2
+    assert "not a case of multicontact" in capsys.readouterr().err
+    assert main(["experiment", "margins", "--case", "ee2"]) == 2
+
+
 def _strict_json(text: str) -> dict:
     def refuse(constant: str):
         raise ValueError(f"not strict JSON: {constant}")
@@ -62,6 +68,7 @@ def _strict_json(text: str) -> dict:
         ["compare"],
         ["experiment", "margins"],
         ["experiment", "force-steps", "--quick"],
+        ["experiment", "multicontact", "--case", "links3-static", "--duration", "0.6"],
         ["bench", "--steps", "20"],
         ["bench", "sim", "--steps", "20"],
         ["bench", "threads", "--steps", "25"],

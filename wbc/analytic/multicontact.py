@@ -5,7 +5,8 @@ normal forces each contact applies ON the environment and J_c (4.4)-(4.5)
 maps joint rates to the velocities along the contact normal spaces.
 
 Twists and wrenches at a control point are ordered linear then angular, so
-N_cᵀ T_t = 0 (4.1)-(4.2) is the reciprocity (zero power) condition.
+N_cᵀ T_t = 0 (4.1)-(4.2) is the reciprocity (zero power) condition. The normal space N_c^l
+itself (4.3), and the task that controls forces in it, are in :mod:`tasks.contact_space`.
 """
 
 from __future__ import annotations
@@ -44,26 +45,6 @@ class MultiContactControl:
     F_m: Array
     contact: OpSpaceDynamics
     motion: PostureDynamics
-
-
-def contact_normal_space(normals: Array, lever_arms: Array) -> Array:
-    """Contact normal space N_c^l of one link (4.2)-(4.3).
-
-    Column i is (n_i ; n_i × l_i): the wrench at the control point produced by
-    a unit normal force at contact i.  (4.3) prints ``n_1 × l_2`` in the second
-    column; the consistent reading ``n_2 × l_2`` is used.
-
-    Args:
-        normals: (r, 3) unit contact normals n_i.
-        lever_arms: (r, 3) vectors l_i from contact point i to the control
-            point (m), in the same frame as the normals.
-
-    Returns:
-        (6, r) N_c^l (dimensionless linear rows, metres in angular rows).
-    """
-    normals = np.atleast_2d(np.asarray(normals, dtype=float))
-    lever_arms = np.atleast_2d(np.asarray(lever_arms, dtype=float))
-    return np.vstack([normals.T, np.cross(normals, lever_arms).T])
 
 
 def free_motion_space(Nc: Array, rtol: float | None = None) -> Array:

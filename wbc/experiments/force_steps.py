@@ -339,8 +339,8 @@ def step_metrics(
     neighbouring steps leaks in. With ``s = (f − f_from)/(f_to − f_from)``: ``rise_time`` (first
     10 % to first 90 % crossing), ``overshoot_percent`` (``100 max(s − 1, 0)``) and
     ``steady_state_error`` (mean ``f − f_to`` over the last 10 % of the hold [N], pressing
-    positive) on the first smoothing; ``settling_time`` and ``settling_time_5pct`` (from
-    ``start`` until ``|s − 1|`` stays within 2 % resp. 5 %; None if outside at the end of the
+    positive) on the first smoothing; ``settling_time`` and ``settling_time_5pct``, ``settling_time_10pct`` (from
+    ``start`` until ``|s − 1|`` stays within 2 %, 5 % resp. 10 %; None if outside at the end of the
     hold) on the second; ``residual_oscillation`` (detrended standard deviation of the first
     over the last 40 % of the hold [N]). Times in s; None when undefined.
     """
@@ -363,6 +363,7 @@ def step_metrics(
         "overshoot_percent": 100.0 * max(float(np.max(s)) - 1.0, 0.0),
         "settling_time": _settling(tt, s_settle, SETTLING_BAND),
         "settling_time_5pct": _settling(tt, s_settle, 0.05),
+        "settling_time_10pct": _settling(tt, s_settle, 0.10),
         "steady_state_error": float(np.mean(y[tt >= 0.9 * hold]) - f_to),
         "residual_oscillation": float(np.std(y[last] - trend)),
     }

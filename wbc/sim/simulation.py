@@ -9,10 +9,13 @@ simulation steps (zero-order hold). Torques beyond a joint's limit are clipped b
 Compliant contacts. For a scene object of stiffness k (N/m) and damping b (N·s/m), each
 (object geom, robot collision geom) pair is an explicit MuJoCo contact pair with
 ``solimp = (d, d, 0.001, 0.5, 2)``, d = 0.01, and
-``solref = (−k (1 − d) Â, −b (1 − d) Â)`` with Â the sum of the two bodies' ``body_invweight0``
-(the diagonal approximation MuJoCo scales the reference by, ``diagexact`` off). The normal force
-is then k·(penetration) + b·(penetration rate). The object's own geom takes part in no other
-contact.
+``solref = (−k (1 − d) Â c(μ), −b (1 − d) Â c(μ))`` with Â the sum of the two bodies'
+``body_invweight0`` (the diagonal approximation MuJoCo scales the reference by, ``diagexact``
+off) and c(μ) = μ²(1 + μ²)/2 for the object's friction μ: on MuJoCo's pyramidal friction cone
+the unscaled pair is 2/(μ²(1 + μ²)) times as stiff (measured: 6.4× at μ = 0.5, 20.4× at 0.3;
+exact at μ = 1). A frictionless object (μ = 0) makes frictionless pairs (condim 1, c = 1). The
+normal force is then k·(penetration) + b·(penetration rate) (``test_contact_stiffness``). The
+object's own geom takes part in no other contact.
 
 Dead-time. ``dead_time`` (s, a multiple of the simulation step) delays every command, the
 thesis's T_d (2.18, 2.29); before the first command the delay line is filled with it.
@@ -160,7 +163,7 @@ class Simulation:
                     spec.add_pair(
                         geomname1=obj.name,
                         geomname2=robot_geom.name,
-                        condim=3,
+                        condim=3 if obj.friction > 0 else 1,
                         friction=[obj.friction, obj.friction, 0.005, 0.0001, 0.0001],
                         solimp=[IMPEDANCE, IMPEDANCE, 0.001, 0.5, 2.0],
                     )
@@ -170,12 +173,14 @@ class Simulation:
         return model
 
     def _set_compliant_solref(self, model: mujoco.MjModel) -> None:
-        for i, (obj, geom1, geom2) in enumerate(self._compliant):
-            b1 = model.geom_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom1)]
-            b2 = model.geom_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom2)]
-            diag = model.body_invweight0[b1, 0] + model.body_invweight0[b2, 0]
-            scale = (1.0 - IMPEDANCE) * diag
-            model.pair_solref[i] = (-obj.stiffness * scale, -obj.damping * scale)
+        # the compiler orders pairs its own way: find each one by its two geoms
+        index = {(int(g1), int(g2)): i for i, (g1, g2) in enumerate(zip(model.pair_geom1, model.pair_geom2))}
+        for obj, geom1, geom2 in self._compliant:
+            g1 = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom1)
+            g2 = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom2)
+            diag = model.body_invweight0[model.geom_bodyid[g1], 0] + model.body_invweight0[model.geom_bodyid[g2], 0]
+            scale = (1.0 - IMPEDANCE) * diag * _pyramid_factor(obj.friction)
+            model.pair_solref[index[g1, g2]] = (-obj.stiffness * scale, -obj.damping * scale)
 
     def _actuator_map(self) -> np.ndarray:
         """Index of the motor driving each actuated joint (the robot's actuated order)."""
@@ -198,8 +203,13 @@ class Simulation:
         """Simulated time, s."""
         return float(self.data.time)
 
-    def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
-        """Set the state (Pinocchio layout), time to 0, clear pushes and the command delay line."""
+    def reset(self, q: np.ndarray, v: np.ndarray | None = None, tau: np.ndarray | None = None) -> None:
+        """Set the state (Pinocchio layout), time to 0, clear pushes and the command delay line.
+
+        ``tau`` (k,), N·m: the torque acting before the first command has come through the dead
+        time (and in the sensor readings of the initial state, which MuJoCo computes from the
+        torque applied); default: the first command, and zero in the initial readings.
+        """
         q = checked_vector("q", q, self.robot.nq)
         v = np.zeros(self.robot.nv) if v is None else checked_vector("v", v, self.robot.nv)
         mujoco.mj_resetData(self.model, self.data)
@@ -207,6 +217,10 @@ class Simulation:
         self.data.qvel[:] = conversions.qvel_from_pin(q, v, self.robot.floating)
         self._delay.clear()
         self._pushes.clear()
+        if tau is not None:
+            tau = checked_vector("tau", tau, self.robot.k)
+            self._delay.extend([tau] * self._delay.maxlen)
+            self.data.ctrl[self._actuator_of] = tau
         mujoco.mj_forward(self.model, self.data)
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
@@ -334,3 +348,9 @@ def _multiple_of(value: float, step: float, name: str, minimum: int) -> int:
             f"{name} = {value} s must be a multiple (≥ {minimum}) of the simulation step {step} s"
         )
     return n
+
+
+def _pyramid_factor(mu: float) -> float:
+    """c(μ) of the module docstring: the solref scale that makes a pair on the pyramidal cone of
+    friction μ as stiff as asked (1 for a frictionless pair)."""
+    return mu * mu * (1.0 + mu * mu) / 2.0 if mu > 0 else 1.0

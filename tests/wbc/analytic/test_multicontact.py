@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from tasks.contact_space import contact_normal_space
 from wbc.analytic import linalg, multicontact
 
 
@@ -14,7 +15,7 @@ def _two_point_contact(rng):
 def test_normal_space_is_the_wrench_of_the_contact_forces() -> None:
     rng = np.random.default_rng(0)
     normals, l = _two_point_contact(rng)
-    Nc = multicontact.contact_normal_space(normals, l)
+    Nc = contact_normal_space(normals, l)
     f = rng.standard_normal(2)
     force = sum(fi * ni for fi, ni in zip(f, normals))
     moment = sum(np.cross(-li, fi * ni) for fi, ni, li in zip(f, normals, l))
@@ -24,7 +25,7 @@ def test_normal_space_is_the_wrench_of_the_contact_forces() -> None:
 def test_free_motion_space_keeps_contact_normal_velocities_zero() -> None:
     rng = np.random.default_rng(1)
     normals, l = _two_point_contact(rng)
-    Nc = multicontact.contact_normal_space(normals, l)
+    Nc = contact_normal_space(normals, l)
     T = multicontact.free_motion_space(Nc)
     assert T.shape == (6, 4)
     assert np.allclose(Nc.T @ T, 0) and np.allclose(T.T @ T, np.eye(4))
@@ -49,8 +50,8 @@ def test_multi_link_contact_force_and_null_space_motion(arm) -> None:
     q = rng.uniform(-1, 1, 7)
     s = arm.state(q, rng.standard_normal(7))
     A_inv = linalg.inverse_inertia(s.A)
-    N3 = multicontact.contact_normal_space([[1.0, 0.0, 0.0]], 0.05 * rng.standard_normal((1, 3)))
-    N6 = multicontact.contact_normal_space(*_two_point_contact(rng))
+    N3 = contact_normal_space([[1.0, 0.0, 0.0]], 0.05 * rng.standard_normal((1, 3)))
+    N6 = contact_normal_space(*_two_point_contact(rng))
     J3, J6 = arm.jacobian(q, "link3"), arm.jacobian(q, "link6")
     d3, d6 = arm.drift(q, s.v, "link3"), arm.drift(q, s.v, "link6")
     Jc, Jc_drift = multicontact.contact_space_jacobian([N3, N6], [J3, J6], [d3, d6])

@@ -59,10 +59,23 @@ def test_standing_at_the_window_the_sponge_holds_ten_newtons_while_wiping_a_circ
     assert result["wipe_path_rms_m"] <= 0.005
 
 
+def test_the_page_shows_the_robot_wiping_behind_the_glass(standing_wipe, screenshot):
+    """The recording in headless Chromium near its end: the glass tints the floor below the
+    horizon, the contact-force arrows are drawn, and the robot moves between two shots."""
+    _, html = standing_wipe
+    shots = [screenshot(html, budget) for budget in (7000, 7900)]
+    for shot in shots:
+        band = shot[int(0.35 * shot.shape[0]) : int(0.55 * shot.shape[0])]
+        assert ((band[:, :, 2] - band[:, :, 0]) > 25).mean() > 0.1, "no glass in front of the floor"
+        assert ((shot[:, :, 0] > 150) & (shot[:, :, 1] < 70) & (shot[:, :, 2] < 70)).sum() > 30, "no force arrow"
+    assert np.abs(shots[0] - shots[1]).sum(axis=2).astype(bool).mean() > 0.002, "the robot does not move"
+
+
 @pytest.mark.slow
-def test_the_whole_wipe_steps_sideways_while_wiping(robot):
+def test_the_whole_wipe_holds_the_force_while_stepping_sideways(robot):
     result = run(Wipe(robot))
     assert result["fell"] is False
     assert result["steps_while_wiping"] >= 3
-    assert result["force_rms_standing_N"] <= 0.5
+    assert result["force_rms_N"] <= 0.5 and result["force_rms_stepping_N"] <= 0.5
+    assert result["contact_lost_ticks"] == 0
     assert result["wipe_path_rms_m"] <= 0.005

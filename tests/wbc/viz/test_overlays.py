@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import base64
 import re
-import shutil
-import subprocess
 
 import numpy as np
 import pinocchio as pin
@@ -66,29 +64,14 @@ def test_bad_overlays_are_refused(load_robot):
     assert rec.n_frames == 0
 
 
-def _browser() -> str | None:
-    return next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
-
-
-@pytest.mark.skipif(_browser() is None, reason="no Chromium on this machine (apt install chromium)")
-def test_the_walking_page_shows_the_robot_walking_with_its_force_arrows(tmp_path):
+def test_the_walking_page_shows_the_robot_walking_with_its_force_arrows(tmp_path, screenshot):
     """The demo's page in headless Chromium: two screenshots a second apart differ (the robot
     walks), and the red of the contact-force arrows is on them."""
-    from PIL import Image
-
     from wbc.behaviours import Walk, run, straight
 
     html = tmp_path / "walk.html"
     run(Walk(robots.load("humanoid"), straight(0.6, 0.3)), html=html)
-    shots = []
-    for budget in (1500, 2500):
-        png = tmp_path / f"shot{budget}.png"
-        subprocess.run(
-            [_browser(), "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--hide-scrollbars",
-             f"--virtual-time-budget={budget}", "--window-size=800,600", f"--screenshot={png}", html.as_uri()],
-            check=True, capture_output=True, timeout=120,
-        )
-        shots.append(np.asarray(Image.open(png).convert("RGB"), dtype=int))
+    shots = [screenshot(html, budget) for budget in (1500, 2500)]
     assert np.abs(shots[0] - shots[1]).sum(axis=2).astype(bool).mean() > 0.002, "the robot does not move"
     red = [((s[:, :, 0] > 150) & (s[:, :, 1] < 70) & (s[:, :, 2] < 70)).sum() for s in shots]
     assert min(red) > 100, f"no force arrow drawn (red pixels: {red})"
