@@ -74,7 +74,8 @@ class StiffnessEstimator:
         sample_time: the control period h (s).
         parameters: the law's constants (the thesis's by default).
         filter_hz: cut-off of the first-order low-pass filters on both parts (Hz).
-        initial: k̂_{s,1} at the start (N/m, ≥ 0); the filters start at their inputs' first values.
+        initial: k̂_s at the start (N/m, ≥ 0): k̂_{s,1} starts at what it takes with k̂_{s,2} at
+            no force (or at 0); the filters start at their inputs' first values.
     """
 
     def __init__(
@@ -94,8 +95,10 @@ class StiffnessEstimator:
         self.reset()
 
     def reset(self) -> None:
-        """Back to the start: k̂_{s,1} at ``initial``, the filters empty."""
-        self.raw = [self._initial, self.parameters.k_min]
+        """Back to the start (see ``initial``), the filters empty."""
+        p = self.parameters
+        unloaded = p.k_min + p.k3 * sigmoid(p.c0, -p.f0)
+        self.raw = [max(self._initial - unloaded, 0.0), unloaded]
         self._filtered: list[float] | None = None
 
     @property

@@ -18,6 +18,69 @@ def _print(result: dict, as_json: bool) -> None:
         print(f"{key}: {value}")
 
 
+def _table(headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    """A plain text table, columns aligned, numbers to 4 significant figures, None as "—"."""
+
+    def cell(value: object) -> str:
+        if value is None:
+            return "—"
+        if isinstance(value, bool):
+            return "yes" if value else "no"
+        if isinstance(value, float):
+            return f"{int(value):,}" if value.is_integer() and abs(value) < 1e9 else f"{value:.4g}"
+        return str(value)
+
+    cells = [[cell(v) for v in row] for row in rows]
+    widths = [max(len(h), *(len(r[i]) for r in cells)) for i, h in enumerate(headers)]
+    lines = ["  ".join(h.ljust(w) for h, w in zip(headers, widths)), "  ".join("-" * w for w in widths)]
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in cells]
+    return "\n".join(lines)
+
+
+def _multicontact_text(result: dict) -> str:
+    head = (
+        f"multicontact {result['case']} (Figs. {result['figures']}), {result['backend']}, "
+        f"{'online R_k' if result['noise_estimation'] else 'fixed R'}: "
+        f"stable {'yes' if result['stable'] else 'NO'}, contact lost {'YES' if result['lost_contact'] else 'no'}"
+    )
+    rows = [
+        [c["name"], c["stiffness_N_m"], c["tracking_rms_static_N"], c["tracking_rms_moving_N"], c["settling_s"],
+         c["settling_not_reached"], c["cross_coupling_N"], c["cross_coupling_baseline_N"],
+         c["noise_variance_N2"]["static"], c["noise_variance_N2"]["moving"], c["lost_contact_ticks"]]
+        for c in result["contacts"]
+    ]
+    headers = ["contact", "k N/m", "rms still N", "rms moving N", f"settle s ({result['settling_band']:.0%})",
+               "unsettled", "coupling N", "baseline N", "R still N²", "R moving N²", "lost ticks"]
+    motion = result["motion"]
+    rms = "—" if motion["tracking_rms"] is None else f"{motion['tracking_rms']:.3g} {motion['unit']}"
+    tail = f"motion ({motion['coordinate']}) tracking RMS {rms}; designed settling {result['designed_settling_s']} s"
+    return "\n".join([head, _table(headers, rows), tail])
+
+
+def _teleop_text(result: dict) -> str:
+    mode = "stiffness adaptation" if result["adapt"] else f"fixed design at {result['nominal_stiffness_N_m']:g} N/m"
+    head = (
+        f"teleop: {result['base']} base, {result['controller']} with {mode}, one-way delay {1e3 * result['delay_s']:g} ms: "
+        f"stable {'yes' if result['stable'] else 'NO'}"
+    )
+    rows = [
+        [r["name"], r["stiffness_N_m"], r.get("force_rms_N"), r.get("estimate_rms_N"), r.get("hold_force_N"),
+         r.get("stiffness_estimate_N_m"), r.get("stiffness_settle_s"), r.get("position_rms_m"), r.get("stable")]
+        for r in result["regions"]
+    ]
+    headers = ["region", "k N/m", "force rms N", "estimate rms N", "held N", "k̂ N/m", "k̂ settle s", "position rms m", "stable"]
+    tail = (
+        f"free-space tracking RMS {result['position_rms_m']:.3g} m; felt damping {result['felt_damping_N_s_m']:.3g} N·s/m "
+        f"(delay's, predicted (3.35): {result['predicted_delay_damping_N_s_m']:.3g}); AOB redesign "
+        f"{result['redesign_ms']['median']:.2g} ms median; script finished: {'yes' if result['script_finished'] else 'NO'}"
+    )
+    return "\n".join([head, _table(headers, rows), tail])
+
+
+TEXT = {"multicontact": _multicontact_text, "teleop": _teleop_text}
+"""Text renderings of results whose dict dump would not read well, by experiment name."""
+
+
 def _strict(value):
     """``value`` with every non-finite float replaced by None (strict JSON has no NaN)."""
     if isinstance(value, dict):
@@ -118,6 +181,21 @@ def _experiment(args: argparse.Namespace) -> int:
         from wbc.experiments import force_steps
 
         result = force_steps.run(case, controller=args.controller, plot_path=args.plot, quick=args.quick)
+    elif args.name == "teleop":
+        from wbc.experiments import teleop
+
+        law = "aob" if args.controller == "both" else args.controller
+        overrides = {} if args.nominal_stiffness is None else {"nominal_stiffness": args.nominal_stiffness}
+        result = teleop.run(
+            delay=args.delay,
+            base=args.base,
+            controller=law,
+            adapt=(law == "aob") if args.adapt is None else args.adapt,
+            plot_path=args.plot,
+            progress=lambda message: print(message, file=sys.stderr, flush=True),
+            duration=args.duration,
+            **overrides,
+        )
     else:
         from wbc.experiments import multicontact
 
@@ -129,6 +207,9 @@ def _experiment(args: argparse.Namespace) -> int:
             progress=lambda message: print(message, file=sys.stderr, flush=True),
             duration=args.duration,
         )
+    if args.name in TEXT and not args.json:
+        print(TEXT[args.name](result))
+        return 0
     _print(result, args.json)
     return 0
 
@@ -191,10 +272,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     experiment = sub.add_parser("experiment", help="reproduce the thesis's analyses and experiments")
     experiment.add_argument(
-        "name", choices=["margins", "force-steps", "multicontact"],
+        "name", choices=["margins", "force-steps", "multicontact", "teleop"],
         help="margins: AOB gain/phase margins against the stiffness ratio and the critical ratio (Figs. 2.6–2.8); "
         "force-steps: the PUMA560 force-step experiments in MuJoCo (Figs. 2.11–2.14); "
-        "multicontact: multi-link multi-contact force control on the PUMA560 (Figs. 4.5–4.14)",
+        "multicontact: multi-link multi-contact force control on the PUMA560 (Figs. 4.5–4.14); "
+        "teleop: haptic teleoperation of the PUMA560 through a virtual spring (Figs. 3.11–3.22)",
     )
     experiment.add_argument("--case", default=None,
                             help="force-steps: known | various | unknown | rigid (Ch. 2.4.2–2.4.4, default known); "
@@ -202,8 +284,15 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--no-noise-estimation", action="store_true",
                             help="multicontact: keep the AOB's R at the static 0.6 N² instead of estimating it online (Ch. 4.3)")
     experiment.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="multicontact: the back-end (default hqp)")
-    experiment.add_argument("--duration", type=float, default=None, help="multicontact: simulated time, s (default: the case's)")
-    experiment.add_argument("--controller", choices=["aob", "pid", "both"], default="both", help="force-steps: the law")
+    experiment.add_argument("--duration", type=float, default=None, help="multicontact, teleop: simulated time, s (default: the case's; the operator's script)")
+    experiment.add_argument("--controller", choices=["aob", "pid", "both"], default="both",
+                            help="force-steps: the law (default both); teleop: aob (default) or pid")
+    experiment.add_argument("--delay", type=float, default=0.026, help="teleop: one-way delay of the channel, s (default 0.026)")
+    experiment.add_argument("--base", choices=["fixed", "mobile"], default="fixed", help="teleop: the PUMA fixed or on its mobile base (default fixed)")
+    experiment.add_argument("--adapt", action=argparse.BooleanOptionalAction, default=None,
+                            help="teleop: online stiffness estimation and AOB redesign (default on for aob, off for pid)")
+    experiment.add_argument("--nominal-stiffness", type=float, default=None,
+                            help="teleop: the force law's design stiffness, N/m (default 100: the estimate's start)")
     experiment.add_argument("--quick", action="store_true", help="force-steps: fewer, shorter steps")
     experiment.add_argument("--plot", metavar="FILE", help="write the figure (PNG, written atomically)")
     experiment.add_argument("--json", action="store_true", help="print one JSON object")

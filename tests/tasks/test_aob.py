@@ -273,3 +273,19 @@ def test_aob_rejects_invalid_desired_force(bad):
     ctrl = AOBController(AOBDesign(stiffness=2000.0, time_constant=0.02))
     with pytest.raises(ValueError, match="f_desired"):
         ctrl.step(bad, 0.0)
+
+
+def test_redesign_keeps_the_state_and_refuses_another_dead_time():
+    from tasks.aob import AOBController, AOBDesign
+
+    law = AOBController(AOBDesign(stiffness=300.0, damping=60.0, bandwidth=20.0), f0=5.0)
+    for _ in range(20):
+        law.step(8.0, 6.0)
+    state, covariance = law.state_estimate, law.error_covariance
+    stiffer = AOBDesign(stiffness=6000.0, damping=60.0, bandwidth=20.0)
+    law.redesign(stiffer)
+    assert law.design is stiffer
+    np.testing.assert_array_equal(law.state_estimate, state)
+    np.testing.assert_array_equal(law.error_covariance, covariance)
+    with pytest.raises(ValueError, match="states"):
+        law.redesign(AOBDesign(stiffness=6000.0, dead_time=0.010, damping=60.0, bandwidth=20.0))

@@ -46,6 +46,16 @@ def test_experiment_force_steps_quick_json(capsys, tmp_path):
     assert figure.stat().st_size > 1000
 
 
+def test_experiments_print_tables_in_text_mode(capsys):
+    assert main(["experiment", "multicontact", "--case", "links3-static", "--duration", "1.6"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("multicontact links3-static") and "contact  k N/m" in out
+    assert all(f"\n{name} " in out for name in ("link3", "table", "board"))
+    assert main(["experiment", "teleop", "--duration", "1.2"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("teleop: fixed base") and "\nsponge " in out and "50,000" in out
+
+
 def test_experiment_multicontact_case_belongs_to_its_experiment(capsys):
     assert main(["experiment", "multicontact", "--case", "known"]) == 2
     assert "not a case of multicontact" in capsys.readouterr().err
@@ -69,6 +79,7 @@ def _strict_json(text: str) -> dict:
         ["experiment", "margins"],
         ["experiment", "force-steps", "--quick"],
         ["experiment", "multicontact", "--case", "links3-static", "--duration", "0.6"],
+        ["experiment", "teleop", "--duration", "0.6"],
         ["bench", "--steps", "20"],
         ["bench", "sim", "--steps", "20"],
         ["bench", "threads", "--steps", "25"],

@@ -68,6 +68,7 @@ from tasks.stack import Stack  # noqa: E402
 from wbc.analysis.sensitivity import save_figure_atomic  # noqa: E402
 from wbc.controller import Controller  # noqa: E402
 from wbc.experiments.force_steps import _json, step_metrics  # noqa: E402
+from wbc.experiments.puma_force import ForceLoopTiming  # noqa: E402
 from wbc.sim import SceneObject, Simulation  # noqa: E402
 from wbc.sim.scenes import block, vertical_board  # noqa: E402
 from wbc.sim.sliding_noise import SlidingNoise  # noqa: E402
@@ -224,11 +225,12 @@ CASES = {
 
 
 @dataclass(frozen=True)
-class MultiContactConfig:
+class MultiContactConfig(ForceLoopTiming):
     """Parameters of the loop and the designs (see the module docstring).
 
     Attributes:
-        sample_time, timestep, sim_dead_time: control period, MuJoCo step, command delay [s].
+        sample_time, timestep, sim_dead_time: control period, MuJoCo step, command delay [s]
+            (:class:`~wbc.experiments.puma_force.ForceLoopTiming`).
         velocity_damping: ``k_d`` of (2.19) on each contact [1/s].
         time_constant: the AOB's designed closed-loop time constant [s].
         process_noise, initial_covariance: the AOB's ``Q`` and ``P_0`` (times I).
@@ -244,9 +246,6 @@ class MultiContactConfig:
         seed: the noise's seed.
     """
 
-    sample_time: float = 0.002
-    timestep: float = 0.001
-    sim_dead_time: float = 0.005
     velocity_damping: float = 60.0
     time_constant: float = 0.02
     process_noise: float = 1e-3
@@ -271,18 +270,7 @@ class MultiContactConfig:
     def __post_init__(self) -> None:
         if self.backend not in ("hqp", "analytic"):
             raise ValueError(f"backend = {self.backend!r} is invalid: use 'hqp' or 'analytic'")
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, float) and not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{f.name} = {value!r} is invalid: must be finite and >= 0")
-        for name in ("sample_time", "timestep", "time_constant", "wrist_period", "joint4_period"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be > 0 s")
-
-    @property
-    def dead_time(self) -> float:
-        """``T_d`` of each force path [s]: command dead time + the sensors' one-step lag."""
-        return self.sim_dead_time + self.timestep
+        self.check_numbers(positive=("time_constant", "wrist_period", "joint4_period"))
 
 
 @functools.lru_cache(maxsize=1)
@@ -535,8 +523,9 @@ def _held_steps(trace: Trace, spec: CaseSpec, name: str) -> list[tuple[float, fl
 def _coupling(trace: Trace, spec: CaseSpec, source: str, names: list[str]) -> dict:
     """The largest deviation ``|f_j − f_d,j|`` (N) of the other contacts within
     ``COUPLING_WINDOW_S`` after each step of ``source``, while their own desired force holds, and
-    the same in the ``COUPLING_BASELINE_S`` before the step (their fluctuation without it)."""
-    after, before = 0.0, 0.0
+    the same in the ``COUPLING_BASELINE_S`` before the step (their fluctuation without it); None
+    when no such step was measured."""
+    after, before, measured = 0.0, 0.0, False
     t = trace.t
     for start, _, _ in _held_steps(trace, spec, source):
         window = (t >= start - 1e-9) & (t < start + COUPLING_WINDOW_S - 1e-9)
@@ -547,6 +536,9 @@ def _coupling(trace: Trace, spec: CaseSpec, source: str, names: list[str]) -> di
             error = np.abs(trace.contact[other] - trace.desired[other])
             after = max(after, float(np.max(error[window])))
             before = max(before, float(np.max(error[prior])))
+            measured = True
+    if not measured:
+        return {"cross_coupling_N": None, "cross_coupling_baseline_N": None}
     return {"cross_coupling_N": after, "cross_coupling_baseline_N": before}
 
 

@@ -58,8 +58,9 @@ from __future__ import annotations
 
 import functools
 import itertools
+import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import mujoco
@@ -84,6 +85,7 @@ __all__ = [
     "CONTACT_ROTATION",
     "FORCE_SENSORS",
     "DampedForceLaw",
+    "ForceLoopTiming",
     "DampedOutput",
     "LoopConfig",
     "PumaForceRig",
@@ -108,7 +110,38 @@ JOINT_VISCOUS_DAMPING = np.array([5.801822, 9.496869, 3.980426, 0.4116452, 0.427
 
 
 @dataclass(frozen=True)
-class LoopConfig:
+class ForceLoopTiming:
+    """The timing of a simulated force loop on the PUMA (this module's and the experiments' of Ch. 3
+    and 4): control period ``sample_time`` h, MuJoCo ``timestep`` and command ``sim_dead_time`` [s]."""
+
+    sample_time: float = 0.002
+    timestep: float = 0.001
+    sim_dead_time: float = 0.005
+
+    @property
+    def measurement_delay(self) -> float:
+        """Lag of MuJoCo's sensor and contact data after ``mj_step`` [s]: one step."""
+        return self.timestep
+
+    @property
+    def dead_time(self) -> float:
+        """``T_d`` of the force path [s]: command dead time + measurement lag."""
+        return self.sim_dead_time + self.measurement_delay
+
+    def check_numbers(self, positive: tuple[str, ...] = ()) -> None:
+        """Every float field finite and ≥ 0, the periods and the fields named in ``positive`` > 0;
+        a bad one raises ``ValueError`` naming it."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{f.name} = {value!r} is invalid: must be finite and >= 0")
+        for name in ("sample_time", "timestep", *positive):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be > 0")
+
+
+@dataclass(frozen=True)
+class LoopConfig(ForceLoopTiming):
     """Parameters of the simulated force loop (see the module docstring).
 
     Attributes:
@@ -127,9 +160,6 @@ class LoopConfig:
         seed: the sensor-noise seed.
     """
 
-    sample_time: float = 0.002
-    timestep: float = 0.001
-    sim_dead_time: float = 0.005
     velocity_damping: float = 60.0
     force_noise_std: float = 0.77
     joint_friction: bool = True
@@ -157,16 +187,6 @@ class LoopConfig:
         damping = self.environment_damping
         if damping is not None and not (isinstance(damping, int | float) and np.isfinite(damping) and damping >= 0):
             raise ValueError(f"environment_damping = {damping!r} is invalid: must be None or finite and >= 0 N s/m")
-
-    @property
-    def measurement_delay(self) -> float:
-        """Lag of MuJoCo's sensor and contact data after ``mj_step`` [s]: one step."""
-        return self.timestep
-
-    @property
-    def dead_time(self) -> float:
-        """``T_d`` of the force path [s]: command dead time + measurement lag."""
-        return self.sim_dead_time + self.measurement_delay
 
 
 @functools.lru_cache(maxsize=1)

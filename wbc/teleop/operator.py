@@ -3,11 +3,13 @@
 The hand pulls the master towards its own reference, F_h = K_h (x_h − x_m) + B_h (ẋ_h − ẋ_m)
 (defaults 300 N/m and 8 N·s/m, a relaxed grip on a stylus: this model's choice). The script is
 written in the slave's workspace (offsets from the slave's start, m) and divided by the position
-scale s_p for the master. A :class:`Travel` moves the reference in a straight line; a
-:class:`Press` lowers it until the operator feels the wanted force (the device's feedback, divided
-by the force scale s_f, as the slave force it stands for), holds it there for ``hold`` s, then
-raises it back to where the press began — the thesis's operator "asked to contact different
-objects with the same amount of force".
+scale s_p for the master. A :class:`Travel` moves the reference in a straight line. A
+:class:`Press` regulates the force the operator feels (the device's feedback, divided by the force
+scale s_f, as the slave force it stands for) to the wanted one, as the thesis's operator "asked
+to contact different objects with the same amount of force": the reference goes down at
+``speed`` while the felt force is far below it, slower as it nears it, back up when above,
+``speed · clip((f − f_felt)/(f/2), −1, 1)``; once the felt force is within 10 % of the wanted one
+this goes on for ``hold`` s, then the reference rises back to where the press began.
 """
 
 from __future__ import annotations
@@ -79,8 +81,11 @@ class ScriptedOperator:
 
     @property
     def segment(self) -> str:
-        """The name of the current segment (``"free"`` between presses, after the script too)."""
-        return "free" if self.done else self.script[self.index].name
+        """The name of the current segment (``"free"`` between presses, after the script and while
+        a press is still descending towards or lifting from its object)."""
+        if self.done:
+            return "free"
+        return self.script[self.index].name
 
     def force(self, dt: float, position: np.ndarray, velocity: np.ndarray, felt: np.ndarray) -> np.ndarray:
         """Advance the script by ``dt`` s and return the hand's force on the master (N).
@@ -99,17 +104,21 @@ class ScriptedOperator:
             return
         if self.phase == "go":
             self._press_start, self.phase = self.reference.copy(), "descend"
-        if self.phase == "descend":
-            bottom = self._press_start - np.array([0.0, 0.0, segment.depth / self.s_p])
-            reached = felt_slave[2] >= segment.force
-            if reached or np.allclose(self.reference, bottom):
-                self.pressing_reached.append(bool(reached))
+        if self.phase in ("descend", "hold"):
+            error = segment.force - felt_slave[2]
+            rate = segment.speed / self.s_p * float(np.clip(error / (0.5 * segment.force), -1.0, 1.0))
+            lowest = self._press_start[2] - segment.depth / self.s_p
+            self.reference[2] = float(np.clip(self.reference[2] - rate * dt, lowest, self._press_start[2]))
+            self.reference_velocity = np.array([0.0, 0.0, -rate])
+            if self.phase == "descend" and abs(error) <= 0.1 * segment.force:
                 self.phase, self._phase_time = "hold", 0.0
-            else:
-                self._move_towards(bottom, segment.speed / self.s_p, dt, finish=False)
-        elif self.phase == "hold":
-            self._phase_time += dt
-            if self._phase_time >= segment.hold:
+                self.pressing_reached.append(True)
+            elif self.phase == "hold":
+                self._phase_time += dt
+                if self._phase_time >= segment.hold:
+                    self.phase = "lift"
+            elif self.reference[2] <= lowest:
+                self.pressing_reached.append(False)
                 self.phase = "lift"
         else:
             self._move_towards(self._press_start, segment.speed / self.s_p, dt)
