@@ -14,23 +14,80 @@ def _print(result: dict, as_json: bool) -> None:
     if as_json:
         print(json.dumps(_strict(result), allow_nan=False))
         return
+    print(_render(_strict(result)))
+
+
+def _cell(value: object) -> str:
+    """One value as text: numbers to 4 significant figures, None as "—", nested values compact."""
+    if value is None:
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{int(value):,}" if value.is_integer() and abs(value) < 1e9 else f"{value:.4g}"
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_cell(v)}" for k, v in value.items()) or "—"
+    if isinstance(value, list):
+        if any(isinstance(v, dict | list) for v in value):
+            return f"[{len(value)} items]"
+        shown = ", ".join(_cell(v) for v in value[:LIST_SHOWN])
+        return shown + (f", … ({len(value)} values)" if len(value) > LIST_SHOWN else "")
+    return str(value)
+
+
+LIST_SHOWN = 8
+"""How many values of a long list a text line shows."""
+
+
+def _columns(value: object) -> bool:
+    """A dict of equal-length lists of scalars (a series): printed as a table, one row per index."""
+    if not isinstance(value, dict) or not value:
+        return False
+    lists = [v for v in value.values() if isinstance(v, list)]
+    return (
+        len(lists) >= 2
+        and len({len(v) for v in lists}) == 1
+        and len(lists[0]) > 1
+        and all(not isinstance(x, dict | list) for v in lists for x in v)
+    )
+
+
+def _is_records(value: object) -> bool:
+    """A non-empty list of dicts, or a dict whose values are all dicts: printed as a table."""
+    if isinstance(value, list):
+        return bool(value) and all(isinstance(v, dict) for v in value)
+    return isinstance(value, dict) and bool(value) and all(isinstance(v, dict) for v in value.values())
+
+
+def _render(result: dict) -> str:
+    """A result as text: ``key  value`` lines, aligned, and a table for each list of records
+    (or mapping of names to records), their nested values compact."""
+    if _is_records(result) and not any(_is_records(v) for v in result.values()):
+        return _render({"": result}).lstrip(":\n")
+    width = max((len(str(k)) for k in result), default=0)
+    lines, tables = [], []
     for key, value in result.items():
-        print(f"{key}: {value}")
+        if _columns(value):
+            series = {k: v for k, v in value.items() if isinstance(v, list)}
+            constants = {k: v for k, v in value.items() if not isinstance(v, list)}
+            title = f"{key}" + (f" ({_cell(constants)})" if constants else "")
+            tables.append(f"{title}:\n" + _table(list(series), list(zip(*series.values()))))
+        elif _is_records(value):
+            rows = list(value.items()) if isinstance(value, dict) else [(None, v) for v in value]
+            columns = list(dict.fromkeys(c for _, r in rows for c in r))
+            headers = ([""] if isinstance(value, dict) else []) + columns
+            body = [([name] if isinstance(value, dict) else []) + [r.get(c) for c in columns] for name, r in rows]
+            tables.append(f"{key}:\n" + _table(headers, body))
+        else:
+            lines.append(f"{str(key).ljust(width)}  {_cell(value)}")
+    blocks = (["\n".join(lines)] if lines else []) + tables
+    return "\n\n".join(blocks)
 
 
 def _table(headers: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
     """A plain text table, columns aligned, numbers to 4 significant figures, None as "—"."""
 
-    def cell(value: object) -> str:
-        if value is None:
-            return "—"
-        if isinstance(value, bool):
-            return "yes" if value else "no"
-        if isinstance(value, float):
-            return f"{int(value):,}" if value.is_integer() and abs(value) < 1e9 else f"{value:.4g}"
-        return str(value)
-
-    cells = [[cell(v) for v in row] for row in rows]
+    cells = [[_cell(v) for v in row] for row in rows]
     widths = [max(len(h), *(len(r[i]) for r in cells)) for i, h in enumerate(headers)]
     lines = ["  ".join(h.ljust(w) for h, w in zip(headers, widths)), "  ".join("-" * w for w in widths)]
     lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in cells]
@@ -119,12 +176,13 @@ def _compare(args: argparse.Namespace) -> int:
         return 0
     for report in reports:
         for i, state in enumerate(report["states"]):
-            violated = {k: round(v, 3) for k, v in state["analytic_violation"].items() if v > 0}
+            violated = ", ".join(f"{k} {v:.3g}" for k, v in state["analytic_violation"].items() if v > 0)
             print(f"{report['case']} state {i}: max|Δτ|/|τ| {state['max_dtau_rel']:.1e}  max|Δq̈| {state['max_dqdd']:.1e}")
             for backend, residuals in state["residuals"].items():
                 shown = ", ".join(f"{k.split(':')[0]} {v:.1e}" for k, v in residuals.items() if v == v)
                 print(f"    {backend:8s} residuals: {shown}")
-            print(f"    active in the QP: {state['active'] or 'none'}; violated by the closed form: {violated or 'none'}")
+            active = ", ".join(state["active"]) if state["active"] else "none"
+            print(f"    active in the QP: {active}; violated by the closed form: {violated or 'none'}")
         if "placo" in report:
             distances = report["placo"]["placo"]["task_acceleration_distance_to_ours"]
             shown = ", ".join(f"{task} {d:.1e}" for task, d in distances.items())

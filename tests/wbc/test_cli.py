@@ -71,22 +71,34 @@ def _strict_json(text: str) -> dict:
     return value
 
 
-@pytest.mark.parametrize(
-    "argv",
-    [
-        ["robots"],
-        ["compare"],
-        ["experiment", "margins"],
-        ["experiment", "force-steps", "--quick"],
-        ["experiment", "multicontact", "--case", "links3-static", "--duration", "0.6"],
-        ["experiment", "teleop", "--duration", "0.6"],
-        ["bench", "--steps", "20"],
-        ["bench", "sim", "--steps", "20"],
-        ["bench", "threads", "--steps", "25"],
-        ["demo", "stand", "--duration", "0.3"],
-    ],
-    ids=lambda argv: " ".join(argv),
-)
+COMMANDS = [
+    ["robots"],
+    ["compare"],
+    ["experiment", "margins"],
+    ["experiment", "force-steps", "--quick"],
+    ["experiment", "multicontact", "--case", "links3-static", "--duration", "0.6"],
+    ["experiment", "teleop", "--duration", "0.6"],
+    ["bench", "--steps", "20"],
+    ["bench", "sim", "--steps", "20"],
+    ["bench", "threads", "--steps", "25"],
+    ["demo", "stand", "--duration", "0.3"],
+]
+"""One quick run of every command."""
+
+
+@pytest.mark.parametrize("argv", COMMANDS, ids=lambda argv: " ".join(argv))
+def test_text_mode_prints_aligned_text_not_python_reprs(argv):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "wbc.cli", *argv], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip()
+    for python_repr in ("{'", "[{", "np.float64", "array(", "nan"):
+        assert python_repr not in out.stdout, f"{python_repr!r} in the text output"
+
+
+@pytest.mark.parametrize("argv", COMMANDS, ids=lambda argv: " ".join(argv))
 def test_every_command_prints_one_strict_json_object(argv):
     """stdout is exactly one JSON object, with no NaN or Infinity (JavaScript's JSON.parse and
     Python with parse_constant raising reject them); anything else goes to stderr."""
