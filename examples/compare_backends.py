@@ -9,7 +9,7 @@ from wbc.compare import compare
 
 for report in compare():
     for i, state in enumerate(report["states"]):
-        violated = {k: round(v, 2) for k, v in state["analytic_violation"].items() if v > 0}
+        violated = ", ".join(f"{k} {v:.2g}" for k, v in state["analytic_violation"].items() if v > 0)
         print(
             f"{report['case']:28s} state {i}: max |Δτ|/|τ| = {state['max_dtau_rel']:.1e}, "
             f"active in the QP: {len(state['active'])}, violated by the closed form: {violated or 'none'}"

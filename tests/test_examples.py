@@ -18,9 +18,9 @@ def _run(name: str, *args: str) -> str:
 
 
 def test_puma_hybrid_motion_force_reaches_its_force():
-    out = _run("puma_hybrid_motion_force.py", "2.0")
-    force = float(out.split("normal force after")[1].split(":")[1].split("N")[0])
-    assert force == pytest.approx(10.0, abs=0.1)
+    out = _run("puma_hybrid_motion_force.py", "3.0")
+    mean, spread = (float(x) for x in out.split("over the last second")[1].split("N")[0].split("±"))
+    assert mean == pytest.approx(10.0, abs=0.2) and spread < 0.5
 
 
 def test_humanoid_balance_is_pushed_recovers_and_writes_its_recording(tmp_path):
