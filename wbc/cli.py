@@ -238,7 +238,10 @@ def _experiment(args: argparse.Namespace) -> int:
     elif args.name == "force-steps":
         from wbc.experiments import force_steps
 
-        result = force_steps.run(case, controller=args.controller, plot_path=args.plot, quick=args.quick)
+        result = force_steps.run(
+            case, controller=args.controller, plot_path=args.plot, quick=args.quick,
+            progress=lambda message: print(message, file=sys.stderr, flush=True),
+        )
     elif args.name == "teleop":
         from wbc.experiments import teleop
 

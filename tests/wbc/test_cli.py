@@ -41,8 +41,10 @@ def test_compare_json_reports_every_case(capsys):
 def test_experiment_force_steps_quick_json(capsys, tmp_path):
     figure = tmp_path / "known.png"
     assert main(["experiment", "force-steps", "--case", "known", "--quick", "--plot", str(figure), "--json"]) == 0
-    result = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    result = json.loads(captured.out)
     assert result["case"] == "known" and set(result["summary"]) == {"aob", "pid"}
+    assert "run 1 of 2" in captured.err and "run 2 of 2" in captured.err  # progress, on stderr
     assert figure.stat().st_size > 1000
 
 

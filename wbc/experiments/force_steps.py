@@ -712,7 +712,13 @@ def _smaller(aob: dict, pid: dict, key: str, censored: str) -> bool | None:
     return None
 
 
-def run(case: str, controller: str = "both", plot_path: str | None = None, **overrides: Any) -> dict:
+def run(
+    case: str,
+    controller: str = "both",
+    plot_path: str | None = None,
+    progress: Callable[[str], None] | None = None,
+    **overrides: Any,
+) -> dict:
     """Run one experiment of Ch. 2.4 on the simulated PUMA560 and measure its step responses.
 
     Args:
@@ -720,6 +726,7 @@ def run(case: str, controller: str = "both", plot_path: str | None = None, **ove
         controller: ``"aob"``, ``"pid"`` or ``"both"``.
         plot_path: if given, the step responses are plotted there (PID and AOB side by side, the
             thesis's (a)/(b) panels), written atomically; the format follows the extension.
+        progress: receives a line as each run (law, stiffness) starts.
         **overrides: see the module docstring (``quick=True`` for a short run).
 
     Returns:
@@ -740,8 +747,12 @@ def run(case: str, controller: str = "both", plot_path: str | None = None, **ove
     start = time.perf_counter()
     runs: list[dict] = []
     responses: dict[str, list[_Response]] = {law: [] for law in laws}
+    total, done = len(laws) * len(spec.stiffnesses), 0
     for law in laws:
         for k in spec.stiffnesses:
+            done += 1
+            if progress is not None:
+                progress(f"force-steps {case}: run {done} of {total}, {law.upper()} on {k:g} N/m")
             rig = PumaForceRig(
                 spec.environment,
                 k,
