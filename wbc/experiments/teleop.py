@@ -56,7 +56,7 @@ from wbc.analysis.sensitivity import save_figure_atomic  # noqa: E402
 from wbc.analysis.telepresence import delay_damping, felt_compliance, slave_force_response  # noqa: E402
 from wbc.controller import Controller  # noqa: E402
 from wbc.experiments.force_steps import _json  # noqa: E402
-from wbc.experiments.puma_force import ForceLoopTiming  # noqa: E402
+from wbc.experiments.puma_force import ForceLoopTiming, tool_mass  # noqa: E402
 from wbc.sim import SceneObject, SensorNoise, Simulation  # noqa: E402
 from wbc.sim.scenes import block, book, sponge  # noqa: E402
 from wbc.sim.scenes import BOOK_STIFFNESS, SPONGE_STIFFNESS, TABLE_STIFFNESS  # noqa: E402
@@ -271,7 +271,7 @@ class TeleopRig:
         )
         robot.update(self.q0, np.zeros(robot.nv))
         sim.reset(self.q0, tau=robot.g.copy())
-        weight = _tool_mass(robot) * np.asarray(sim.model.opt.gravity, dtype=float)
+        weight = tool_mass() * np.asarray(sim.model.opt.gravity, dtype=float)  # the probe's, on either slave
         master = MasterDevice()
         operator = ScriptedOperator(self.script(), s_p, s_f, **cfg.operator)
         to_slave = DelayLine(cfg.delay, np.zeros(3))
@@ -359,14 +359,6 @@ class TeleopRig:
         cfg = self.config
         w = 2 * np.pi / cfg.base_period
         return cfg.base_amplitude * np.sin(w * t), cfg.base_amplitude * w * np.cos(w * t)
-
-
-def _tool_mass(robot: Robot) -> float:
-    """Mass below the JR3 (the subtree of body ``flange``, kg)."""
-    import mujoco
-
-    model = mujoco.MjModel.from_xml_string(robot.xml)
-    return float(model.body_subtreemass[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "flange")])
 
 
 # ---- metrics -------------------------------------------------------------------------------------

@@ -64,6 +64,27 @@ def test_dead_time_delays_the_command(load_robot):
     assert responses[0.004] - responses[0.0] == 4
 
 
+def test_reset_torque_acts_until_the_first_command_comes_through(load_robot):
+    """``reset(q, tau=...)``: the torque holding the arm acts over the dead time, and MuJoCo's
+    readings of the initial state are computed with it (not with zero torque)."""
+    robot = load_robot("puma560", "probe")
+    q0 = robot.neutral()
+    robot.update(q0, np.zeros(robot.nv))
+    hold = robot.g.copy()
+    kick = hold.copy()
+    kick[0] += 5.0
+    sim = Simulation(robot, dead_time=0.004, joint_friction=False, q0=q0)
+    sim.reset(q0, tau=hold)
+    assert np.allclose(sim.data.qacc, 0.0, atol=1e-6)
+    for _ in range(4):
+        sim.step(kick)  # still the holding torque at the joints
+    assert np.abs(sim.state()[1]).max() < 1e-9
+    sim.step(kick)
+    assert abs(sim.state()[1][0]) > 1e-6
+    with pytest.raises(ValueError, match="tau"):
+        sim.reset(q0, tau=np.zeros(robot.k + 1))
+
+
 def test_non_finite_torque_raises_and_leaves_the_state_untouched(load_robot):
     robot = load_robot("humanoid")
     sim = Simulation(robot, scene("ground"))
