@@ -129,8 +129,9 @@ class Wipe(Walk):
         # wiping. (The wrist cannot bend back far enough for a palm flat on the glass from a
         # hanging arm: a Cartesian reach from there ends with the elbow straight and the wrist
         # at its limits.) Each joint is kept WRIST_MARGIN off its limits — pressed against one,
-        # every footfall jolts the sponge off the glass — and the ball sponge takes the palm's
-        # remaining tilt.
+        # footfalls jolted the sponge off the glass (seen while the simulated glass was 20x too
+        # stiff, before the compliant pairs were scaled for their friction; kept) — and the ball
+        # sponge takes the palm's remaining tilt.
         wiping = humanoid_window(robot, window=Window(distance=REACH - SPONGE_RADIUS, touch=WIPE_CENTRE), arm=WIPING_ARM)
         arm = [j for j in robot.actuated_joints if j.startswith(("r_shoulder", "r_elbow", "r_wrist"))]
         index = robot.nq - robot.k + np.array([robot.actuated_joints.index(j) for j in arm])
