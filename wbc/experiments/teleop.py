@@ -23,7 +23,10 @@ k_vir its value for that stiffness. ``controller="pid"`` is the fixed-gain PI + 
 The slave loop is that of :mod:`wbc.experiments.puma_force`: 500 Hz, 1 ms MuJoCo steps, 5 ms
 command dead time and 1 ms sensor lag (T_d = 6 ms), the JR3 wrist sensor (0.77 N noise,
 compensated for the tool's weight, not its inertia), the velocity damping of (2.19), joint
-friction on; AOB bandwidth 20 rad/s, Q = P₀ = 1e-3, R = 0.6 N².
+friction on; AOB bandwidth 20 rad/s, Q = P₀ = 1e-3 and R = 5 N² (the thesis gives no Q or R for
+Ch. 3: with the sensor's own 0.6 N² the Kalman estimate follows the measurement so closely that
+(3.20) raised k̂_s only to 3,800 N/m on the table, which chattered, 12 N RMS). The PI law's
+default design stiffness is ``PID_DESIGN_STIFFNESS``.
 """
 
 from __future__ import annotations
@@ -100,6 +103,9 @@ class TeleopConfig(ForceLoopTiming):
     ``nominal_stiffness``: the AOB's (and the PI's) design stiffness, N/m, the start of the
     estimate with ``adapt`` and the fixed design without. ``force``: what the operator presses
     each object with (N); ``impact_speed``: the tip's speed when it meets them (m/s).
+    ``measurement_noise`` and ``process_noise``: the AOB's R (N²) and Q (see the module
+    docstring); ``stiffness_filter_hz``: the estimate's low-pass cut-off; ``operator``: keyword
+    arguments of :class:`wbc.teleop.ScriptedOperator` (its hand's ``stiffness``, ``damping``).
     """
 
     base: str = "fixed"
