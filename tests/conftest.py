@@ -66,21 +66,30 @@ def random_state(rng: np.random.Generator) -> Callable[[robots.Robot], tuple[np.
 
 
 @pytest.fixture
-def screenshot(tmp_path) -> Callable[[Path, int], np.ndarray]:
-    """``screenshot(html, budget_ms)``: the page in headless Chromium after ``budget_ms`` of its
-    virtual time, 800 × 600, as an (h, w, 3) int array; the test is skipped where there is no Chromium."""
-    browser = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
-    if browser is None:
+def browser() -> Callable[[str, int, Path], list[str]]:
+    """``browser(url, budget_ms, png)``: the command line that opens ``url`` in headless Chromium,
+    lets ``budget_ms`` of its virtual time pass and saves an 800 × 600 screenshot to ``png``; the
+    test is skipped where there is no Chromium."""
+    found = next((shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome") if shutil.which(n)), None)
+    if found is None:
         pytest.skip("no Chromium on this machine (apt install chromium)")
+
+    def command(url: str, budget_ms: int, png: Path) -> list[str]:
+        return [found, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--hide-scrollbars",
+                f"--virtual-time-budget={budget_ms}", "--window-size=800,600", f"--screenshot={png}", url]
+
+    return command
+
+
+@pytest.fixture
+def screenshot(tmp_path, browser) -> Callable[[Path, int], np.ndarray]:
+    """``screenshot(html, budget_ms)``: the page in headless Chromium after ``budget_ms`` of its
+    virtual time, as an (h, w, 3) int array (see ``browser``)."""
     from PIL import Image
 
     def shoot(html: Path, budget_ms: int) -> np.ndarray:
         png = tmp_path / f"shot{budget_ms}.png"
-        subprocess.run(
-            [browser, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--hide-scrollbars",
-             f"--virtual-time-budget={budget_ms}", "--window-size=800,600", f"--screenshot={png}", html.as_uri()],
-            check=True, capture_output=True, timeout=120,
-        )
+        subprocess.run(browser(html.as_uri(), budget_ms, png), check=True, capture_output=True, timeout=120)
         return np.asarray(Image.open(png).convert("RGB"), dtype=int)
 
     return shoot

@@ -319,7 +319,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     demo.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="the whole-body back-end (default hqp)")
     demo.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML recording (atomically)")
-    demo.add_argument("--live", action="store_true", help="show it live in Meshcat (served on 127.0.0.1)")
+    demo.add_argument("--live", action="store_true", help="show it live in Meshcat (served on 127.0.0.1); the run starts once a browser has opened the printed URL, or after 60 s")
     demo.add_argument("--duration", type=float, default=None, help="simulated time, s (default: the behaviour's length + 1 s; stand 3 s)")
     demo.add_argument("--push", type=float, default=None, help="push the torso with this force, N (default: no push)")
     demo.add_argument("--push-time", type=float, default=None, help="when the push starts, s (default: stand 1 s, walk and wipe mid-way, jump 0.5 s)")

@@ -75,8 +75,9 @@ def run(
     """Simulate ``behaviour`` for ``duration`` s (default: its schedule's length plus 1 s) and
     return its metrics (see :class:`Metrics` for each key). ``abrupt`` switches contacts without the 5.3 ramps.
     ``html`` writes a self-contained Meshcat recording (atomically); ``live`` shows the run in a
-    Meshcat viewer on 127.0.0.1 as it is simulated. ``progress`` receives one line per simulated
-    second (the CLI sends it to stderr)."""
+    Meshcat viewer on 127.0.0.1 as it is simulated, starting once a browser has opened it (or
+    after ``LIVE_WAIT_S``). ``progress`` receives one line per simulated second (the CLI sends it
+    to stderr)."""
     if backend not in BACKENDS:
         raise ValueError(f"unknown backend {backend!r}; choose from {BACKENDS}")
     duration = behaviour.duration + 1.0 if duration is None else float(duration)
@@ -99,7 +100,12 @@ def run(
     metrics = Metrics(behaviour, sim)
     recorder = _recorder(robot, world, fps) if html is not None or live else None
     if live:
-        (progress or _stderr)(f"live view at {recorder.live()} (127.0.0.1 only)")
+        say = progress or _stderr
+        say(f"live view at {recorder.live()} (127.0.0.1 only): waiting up to {LIVE_WAIT_S:g} s for a browser to open it")
+        if recorder.wait_for_viewer(LIVE_WAIT_S):
+            say("live view: a browser is connected; the run starts")
+        else:
+            say(f"live view: no browser opened it within {LIVE_WAIT_S:g} s; the run starts anyway")
     frame_every = max(1, round(1.0 / (fps * sim.control_period)))
     pending = sorted(pushes, key=lambda p: p.time)
     ticks = 0
@@ -153,6 +159,10 @@ def run(
             elif live:
                 (progress or _stderr)("live view: the run is over; closing it (stdin is not a terminal)")
     return result
+
+
+LIVE_WAIT_S = 60.0
+"""How long (s) a live run waits for a browser to open its viewer before it starts anyway."""
 
 
 class Metrics:

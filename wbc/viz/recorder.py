@@ -33,6 +33,7 @@ import io
 import math
 import os
 import secrets
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -46,7 +47,7 @@ import zmq
 from meshcat.animation import Animation, AnimationClip, AnimationTrack
 from meshcat.path import Path as MeshcatPath
 
-from wbc.viz.server import MeshcatServer, start_server
+from wbc.viz.server import VIEWERS, MeshcatServer, start_server
 
 if TYPE_CHECKING:
     from robots.robot import Robot
@@ -63,6 +64,9 @@ CAMERA_DISTANCE = 1.8
 """Camera distance from the world origin in units of the robot's reach (m per m)."""
 REPLY_TIMEOUT = 60.0
 """Longest wait (s) for the meshcat server to answer one command before giving up."""
+
+VIEWER_POLL_S = 0.1
+"""How often (s) :meth:`MeshcatRecorder.wait_for_viewer` asks the server whether a browser came."""
 
 Part = tuple[str, mg.Geometry, np.ndarray]
 """One meshcat primitive of a shape: child name, geometry, 4×4 placement in the shape's frame."""
@@ -310,6 +314,24 @@ class MeshcatRecorder:
             _aim_camera(vis, frame[:, :3, 3])
         self._live = True
         return vis.url()
+
+    def wait_for_viewer(self, timeout: float) -> bool:
+        """Block until a browser has the live viewer (:meth:`live`) open, at most ``timeout`` s;
+        True if one connected. A run started only then is seen from its first frame."""
+        if not self._live:
+            raise RuntimeError("wait_for_viewer needs the live viewer: call live() first")
+        if not (np.isfinite(timeout) and timeout > 0):
+            raise ValueError(f"timeout = {timeout!r} s is invalid: must be finite and > 0")
+        socket = self._vis.window.zmq_socket
+        deadline = time.monotonic() + timeout
+        with self._talking():
+            while True:
+                socket.send(VIEWERS)
+                if int(socket.recv()) > 0:
+                    return True
+                if time.monotonic() >= deadline:
+                    return False
+                time.sleep(VIEWER_POLL_S)
 
     # ---- the meshcat server ---------------------------------------------------------------------
 

@@ -5,7 +5,8 @@ meshcat's stock server (``python -m meshcat.servers.zmqserver``) binds its ZMQ s
 which listens on every network interface: anyone on the network could open the viewer.
 :class:`LoopbackBridge` is meshcat's ``ZMQWebSocketBridge`` whose web application refuses to
 listen anywhere but 127.0.0.1; everything else (routes, ports 6000+ for ZMQ and 7000+ for the
-web server, the protocol) is the stock server's.
+web server, the protocol) is the stock server's, plus one command, ``viewers``, that answers how
+many browsers are connected.
 
 Run it as ``python -m wbc.viz.server``: it prints ``zmq_url=...`` and ``web_url=...`` like the stock
 server and serves until interrupted. :func:`start_server` runs it as a subprocess and returns a
@@ -32,6 +33,9 @@ from meshcat.servers import zmqserver
 LOOPBACK = "127.0.0.1"
 """The only address the server listens on."""
 
+VIEWERS = b"viewers"
+"""The command that asks the server how many browsers have its viewer open."""
+
 _PARENT_POLL_MS = 500
 """How often (ms) a server started with ``--exit-with-parent`` checks that its parent lives."""
 
@@ -55,6 +59,14 @@ class LoopbackBridge(zmqserver.ZMQWebSocketBridge):
 
     def __init__(self) -> None:
         super().__init__(zmq_url=None, host=LOOPBACK)
+
+    def handle_zmq(self, frames: list[bytes]) -> None:
+        """The stock commands, and ``viewers``: how many browsers have the viewer open (answered at
+        once, unlike the stock ``wait``, which holds the socket until one connects)."""
+        if frames and frames[0] == VIEWERS:
+            self.zmq_socket.send(str(len(self.websocket_pool)).encode())
+            return
+        super().handle_zmq(frames)
 
     def make_app(self) -> tornado.web.Application:
         """The stock server's two routes (viewer files, websocket) in a loopback-only application."""

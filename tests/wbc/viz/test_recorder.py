@@ -10,6 +10,7 @@ import base64
 import errno
 import os
 import re
+import subprocess
 import socket
 from pathlib import Path
 
@@ -308,6 +309,31 @@ def test_live_viewer_is_on_loopback_and_closes(robot: Robot) -> None:
     assert rec.n_frames == 1
     rec.close()
     assert port not in {port for _, port in listening_tcp().values()}, "the server outlived close()"
+
+
+@needs_proc
+def test_the_live_viewer_waits_for_a_browser(robot: Robot, browser, tmp_path) -> None:
+    """No browser: the wait times out and the viewer still takes frames; a headless Chromium
+    opening the URL ends the wait, and it shows the robot (not a blank page)."""
+    from PIL import Image
+
+    rec = MeshcatRecorder(robot)
+    url = rec.live()
+    assert rec.wait_for_viewer(0.3) is False
+    rec.add_frame(trajectory(robot)[1])
+    png = tmp_path / "live.png"
+    chromium = subprocess.Popen(browser(url, 4000, png), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        assert rec.wait_for_viewer(60.0) is True
+        rec.add_frame(trajectory(robot)[2])
+        chromium.wait(timeout=120)
+    finally:
+        chromium.kill()
+        rec.close()
+    shot = np.asarray(Image.open(png).convert("RGB"), dtype=int)
+    assert shot.std() > 10, "the page is blank"
+    with pytest.raises(RuntimeError, match="live"):
+        MeshcatRecorder(robot).wait_for_viewer(1.0)
 
 
 # ---- bad input ----------------------------------------------------------------------------------

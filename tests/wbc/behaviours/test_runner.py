@@ -1,0 +1,48 @@
+"""The runner's live view: the run starts once a browser has the viewer open (or after a wait)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+
+import pytest
+
+import robots
+from wbc.behaviours import Stand, run
+from wbc.behaviours import runner
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return robots.load("humanoid")
+
+
+def test_a_live_run_without_a_browser_waits_then_says_it_starts_anyway(robot, monkeypatch):
+    monkeypatch.setattr(runner, "LIVE_WAIT_S", 0.3)
+    messages: list[str] = []
+    result = run(Stand(robot, duration=0.05), duration=0.05, live=True, progress=messages.append)
+    assert not result["fell"]
+    assert re.search(r"live view at http://127\.0\.0\.1:\d+/static/ \(127\.0\.0\.1 only\): waiting up to 0\.3 s", messages[0])
+    assert messages[1] == "live view: no browser opened it within 0.3 s; the run starts anyway"
+
+
+def test_a_live_run_starts_when_a_browser_opens_it(robot, browser, tmp_path):
+    """The browser is opened from the progress line that gives the URL, as a user would; the
+    simulation's first progress line comes only after the connection."""
+    messages: list[str] = []
+    chromium: list[subprocess.Popen] = []
+
+    def progress(message: str) -> None:
+        messages.append(message)
+        found = re.search(r"(http://127\.0\.0\.1:\d+/static/)", message)
+        if found and not chromium:
+            command = browser(found.group(1), 3000, tmp_path / "live.png")
+            chromium.append(subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+
+    try:
+        run(Stand(robot, duration=1.0), duration=1.0, live=True, progress=progress)
+    finally:
+        for process in chromium:
+            process.kill()
+    assert messages[1] == "live view: a browser is connected; the run starts"
+    assert messages[2].startswith("stand: t =  1.0 s")
