@@ -187,6 +187,14 @@ def _compare(args: argparse.Namespace) -> int:
             distances = report["placo"]["placo"]["task_acceleration_distance_to_ours"]
             shown = ", ".join(f"{task} {d:.1e}" for task, d in distances.items())
             print(f"    placo DynamicsSolver (weighted QP), |task acceleration − ours|: {shown}")
+    states = [s for r in reports for s in r["states"]]
+    same = [s["max_dtau_rel"] for s in states if not s["active"] and s["all_levels_met"]]
+    bound = [s for s in states if s["active"]]
+    print(
+        f"{len(reports)} cases, {len(states)} states: where every level is met and no inequality is active ({len(same)}) "
+        f"the back-ends agree to max|Δτ|/|τ| {max(same, default=0.0):.1e}; where one is active ({len(bound)}) the "
+        f"closed form breaks a bound in {sum(any(v > 0 for v in s['analytic_violation'].values()) for s in bound)} of them"
+    )
     return 0
 
 
@@ -246,7 +254,9 @@ def _experiment(args: argparse.Namespace) -> int:
         from wbc.experiments import teleop
 
         law = "aob" if args.controller == "both" else args.controller
-        overrides = {} if args.nominal_stiffness is None else {"nominal_stiffness": args.nominal_stiffness}
+        overrides = {"backend": args.backend}
+        if args.nominal_stiffness is not None:
+            overrides["nominal_stiffness"] = args.nominal_stiffness
         result = teleop.run(
             delay=args.delay,
             base=args.base,
@@ -301,7 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="time the hot paths: the controller tick per phase, or a simulation step")
     bench.add_argument("target", nargs="?", choices=["controller", "sim", "threads"], default="controller", help="what to time (threads: default threading on a loaded machine vs one thread)")
-    bench.add_argument("--steps", type=int, default=300, help="number of timed ticks or steps")
+    bench.add_argument("--steps", type=int, default=300, help="number of timed ticks or steps (default 300)")
     bench.add_argument("--peers", action="store_true", help="controller: also time TSID and placo (bench extra)")
     bench.add_argument("--json", action="store_true", help="print one JSON object")
     bench.set_defaults(run=_bench)
@@ -344,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "multicontact: ee2 | links3-static | links3-moving (Ch. 4.4.1–4.4.2, default ee2)")
     experiment.add_argument("--no-noise-estimation", action="store_true",
                             help="multicontact: keep the AOB's R at the static 0.6 N² instead of estimating it online (Ch. 4.3)")
-    experiment.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="multicontact: the back-end (default hqp)")
+    experiment.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="multicontact, teleop: the back-end (default hqp)")
     experiment.add_argument("--duration", type=float, default=None, help="multicontact, teleop: simulated time, s (default: the case's; the operator's script)")
     experiment.add_argument("--controller", choices=["aob", "pid", "both"], default="both",
                             help="force-steps: the law (default both); teleop: aob (default) or pid")
@@ -353,7 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment.add_argument("--adapt", action=argparse.BooleanOptionalAction, default=None,
                             help="teleop: online stiffness estimation and AOB redesign (default on for aob, off for pid)")
     experiment.add_argument("--nominal-stiffness", type=float, default=None,
-                            help="teleop: the force law's design stiffness, N/m (default 100: the estimate's start)")
+                            help="teleop: the force law's design stiffness, N/m (default: aob 100, the estimate's start; pid 3,000)")
     experiment.add_argument("--quick", action="store_true", help="force-steps: fewer, shorter steps")
     experiment.add_argument("--plot", metavar="FILE", help="write the figure (PNG, written atomically)")
     experiment.add_argument("--json", action="store_true", help="print one JSON object")

@@ -48,6 +48,14 @@ def test_experiment_force_steps_quick_json(capsys, tmp_path):
     assert figure.stat().st_size > 1000
 
 
+def test_compare_ends_with_a_summary_line(capsys):
+    assert main(["compare"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("6 cases, 17 states: where every level is met and no inequality is active")
+    agreement = float(last.split("max|Δτ|/|τ| ")[1].split(";")[0])
+    assert agreement < 1e-12
+
+
 def test_experiments_print_tables_in_text_mode(capsys):
     assert main(["experiment", "multicontact", "--case", "links3-static", "--duration", "1.6"]) == 0
     out = capsys.readouterr().out

@@ -101,7 +101,8 @@ def run(
     recorder = _recorder(robot, world, fps) if html is not None or live else None
     if live:
         say = progress or _stderr
-        say(f"live view at {recorder.live()} (127.0.0.1 only): waiting up to {LIVE_WAIT_S:g} s for a browser to open it")
+        url = recorder.live(sim.state()[0])
+        say(f"live view at {url} (127.0.0.1 only): waiting up to {LIVE_WAIT_S:g} s for a browser to open it")
         if recorder.wait_for_viewer(LIVE_WAIT_S):
             say("live view: a browser is connected; the run starts")
         else:

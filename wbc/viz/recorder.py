@@ -195,14 +195,7 @@ class MeshcatRecorder:
         A wrong size, a non-finite entry or a base quaternion that is not of unit norm raises
         ``ValueError`` naming ``q``. With a live viewer open, the viewer moves to ``q`` too.
         """
-        nq = self._model.nq
-        q = np.asarray(q, dtype=float)
-        if q.shape != (nq,):
-            raise ValueError(f"q must have shape ({nq},), got {q.shape}")
-        if not np.all(np.isfinite(q)):
-            raise ValueError(f"q has non-finite entries at indices {np.flatnonzero(~np.isfinite(q)).tolist()}")
-        if not pin.isNormalized(self._model, q, 1e-6):
-            raise ValueError("q holds a quaternion that is not of unit norm (normalize it, e.g. pin.normalize)")
+        q = self._checked(q)
         checked = {}
         for name, (origin, vector) in (arrows or {}).items():
             origin, vector = np.asarray(origin, dtype=float), np.asarray(vector, dtype=float)
@@ -227,6 +220,19 @@ class MeshcatRecorder:
         if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2 or not np.all(np.isfinite(points)):
             raise ValueError(f"path {name!r}: points must be a finite (n ≥ 2, 3) array of m, got shape {points.shape}")
         self._paths[name] = (points, tuple(float(c) for c in rgba))
+
+    def _checked(self, q: np.ndarray) -> np.ndarray:
+        """``q`` as a configuration of the model; a wrong size, a non-finite entry or a base
+        quaternion not of unit norm raises ``ValueError`` naming ``q``."""
+        nq = self._model.nq
+        q = np.asarray(q, dtype=float)
+        if q.shape != (nq,):
+            raise ValueError(f"q must have shape ({nq},), got {q.shape}")
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"q has non-finite entries at indices {np.flatnonzero(~np.isfinite(q)).tolist()}")
+        if not pin.isNormalized(self._model, q, 1e-6):
+            raise ValueError("q holds a quaternion that is not of unit norm (normalize it, e.g. pin.normalize)")
+        return q
 
     def _placements(self, q: np.ndarray) -> np.ndarray:
         """World placements of the robot's geometries at ``q``: (n_geometries, 4, 4), m."""
@@ -301,14 +307,20 @@ class MeshcatRecorder:
         _write_atomically(path, self.html(loop))
         return path
 
-    def live(self) -> str:
+    def live(self, q: np.ndarray | None = None) -> str:
         """Open the interactive viewer and return its URL (http://127.0.0.1:…/static/).
 
-        The viewer shows the latest recorded frame (the model's neutral configuration if there is
-        none yet) and follows every later ``add_frame``. Open the URL in a browser on this machine.
+        The viewer shows the configuration ``q`` — by default the latest recorded frame, or the
+        model's neutral configuration if there is none yet — with the camera framing it, and
+        follows every later ``add_frame``. Open the URL in a browser on this machine.
         """
         vis = self._visualizer()
-        frame = self._frames[-1] if self._frames else self._placements(pin.neutral(self._model))
+        if q is not None:
+            frame = self._placements(self._checked(q))
+        elif self._frames:
+            frame = self._frames[-1]
+        else:
+            frame = self._placements(pin.neutral(self._model))
         with self._talking():
             self._show(vis, frame)
             _aim_camera(vis, frame[:, :3, 3])

@@ -312,26 +312,32 @@ def test_live_viewer_is_on_loopback_and_closes(robot: Robot) -> None:
 
 
 @needs_proc
-def test_the_live_viewer_waits_for_a_browser(robot: Robot, browser, tmp_path) -> None:
+def test_the_live_viewer_waits_for_a_browser(load_robot, browser, tmp_path) -> None:
     """No browser: the wait times out and the viewer still takes frames; a headless Chromium
-    opening the URL ends the wait, and it shows the robot (not a blank page)."""
+    opening the URL ends the wait, and it shows the whole robot, standing, its head in view."""
     from PIL import Image
 
+    robot = load_robot("humanoid")
+    stand = robot.configuration("stand")
     rec = MeshcatRecorder(robot)
-    url = rec.live()
+    with pytest.raises(ValueError, match="q must have shape"):
+        rec.live(np.zeros(3))
+    url = rec.live(stand)
     assert rec.wait_for_viewer(0.3) is False
-    rec.add_frame(trajectory(robot)[1])
+    rec.add_frame(stand)
     png = tmp_path / "live.png"
     chromium = subprocess.Popen(browser(url, 4000, png), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         assert rec.wait_for_viewer(60.0) is True
-        rec.add_frame(trajectory(robot)[2])
+        rec.add_frame(stand)
         chromium.wait(timeout=120)
     finally:
         chromium.kill()
         rec.close()
     shot = np.asarray(Image.open(png).convert("RGB"), dtype=int)
-    assert shot.std() > 10, "the page is blank"
+    warm = np.flatnonzero(((shot[:, :, 0] - shot[:, :, 2]) > 30).any(axis=1))  # skin, arms: not the sky
+    assert warm.size > 50, "no robot drawn"
+    assert warm[0] > 10, "the camera cuts off the top of the robot"
     with pytest.raises(RuntimeError, match="live"):
         MeshcatRecorder(robot).wait_for_viewer(1.0)
 
