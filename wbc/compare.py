@@ -26,11 +26,9 @@ from tasks.pid_force import PIDForceController, PIDForceDesign
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from tasks.stack import Stack
 from wbc import bench_peers
-from wbc.controller import Command, Controller
+from wbc.controller import LEVEL_MET, Command, Controller
 from wbc.stacks import feet
 
-LEVEL_MET = 1e-6
-"""A level whose residual is below this counts as met (``all_levels_met``: by both back-ends)."""
 PALM_TO_RUNG = np.diag([1.0, -1.0, -1.0])
 """Contact frame of a palm on a rung: the palm frame turned so that z points out of the rung."""
 

@@ -22,6 +22,13 @@ from wbc.analytic.priorities import TaskLevel
 from wbc.analytic.pipeline import whole_body_control
 from wbc.hqp import HierarchicalQP, LevelReport, stack_level_name
 
+LEVEL_MET = 1e-6
+"""A level whose residual (the norm of its task-space error, m/s² or rad/s²) is below this is met."""
+
+UNMET_FRACTION = 0.01
+"""The analytic back-end names a rank-deficient level that misses its command by more than this
+fraction of the command's norm (at least of 1 m/s²): smaller misses are a redundancy's rounding."""
+
 BACKENDS = ("hqp", "analytic")
 _THREADS = threadpoolctl.ThreadpoolController()
 """The BLAS and OpenMP pools of the loaded libraries (numpy, scipy, Pinocchio, ProxQP)."""
@@ -137,17 +144,33 @@ class Controller:
             for i, r in enumerate(solution.task_residuals)
         ]
         forces = {c.name: solution.f_c[s] for c, s in zip(p.contacts, p.contact_slices.values())}
-        return Command(solution.gamma_k, solution.qdd, forces, reports, warning=self._limits_broken(solution.gamma_k))
+        unmet = self._levels_unreachable(solution, reports, levels)
+        warning = "; ".join(w for w in (self._limits_broken(solution.gamma_k), unmet) if w)
+        return Command(solution.gamma_k, solution.qdd, forces, reports, warning=warning)
 
     def _limits_broken(self, tau: np.ndarray) -> str:
-        """The closed form holds no inequality: name the torque limits its command breaks."""
+        """The closed form holds no inequality: name the torque limits its command breaks (the
+        stack's ``TorqueLimits``, or the robot's own effort limits if it has none)."""
         limits = self.stack.torque_limits
-        if limits is None:
-            return ""
-        excess = np.abs(tau) - limits.bounds(self.robot)
+        bounds = limits.bounds(self.robot) if limits is not None else self.robot.limits.tau_max
+        excess = np.abs(tau) - bounds
         broken = np.flatnonzero(excess > 1e-9)
         if broken.size == 0:
             return ""
         worst = broken[np.argsort(-excess[broken])][:3]
         names = ", ".join(f"{self.robot.actuated_joints[i]} by {excess[i]:.3g}" for i in worst)
         return f"analytic: the closed form breaks {broken.size} torque limits (it holds no inequality): {names}"
+
+    def _levels_unreachable(self, solution, reports: list[LevelReport], levels: list[TaskLevel]) -> str:
+        """Name the levels above the lowest whose matrix was rank deficient and which miss their
+        command by more than ``UNMET_FRACTION`` of it (a conflict with the levels above, or a
+        singularity: solved in the least-squares sense). The lowest level takes what freedom is
+        left and is not named."""
+        named = []
+        for level, report, task in list(zip(solution.priorities.levels, reports, levels))[:-1]:
+            c = level.conditioning
+            if c.singular and report.residual > UNMET_FRACTION * max(float(np.linalg.norm(task.f_star)), 1.0):
+                named.append(f"{report.name!r} (rank {c.rank} of {c.dim}, residual {report.residual:.3g})")
+        if not named:
+            return ""
+        return "analytic: levels not met, their matrix rank deficient (least squares): " + ", ".join(named)

@@ -240,6 +240,33 @@ def test_the_closed_form_says_when_it_breaks_a_torque_limit(load_robot):
     assert Controller(robot, holding, backend="analytic").tick(q, np.zeros(robot.nv)).warning == ""
 
 
+def test_the_closed_form_checks_the_robots_own_limits_without_a_torque_limit(load_robot):
+    robot, q, target = _probe_asked_far_up(load_robot)
+    command = Controller(robot, Stack(FrameTask("probe_tip", target, kp=2e5)), backend="analytic").tick(q, np.zeros(robot.nv))
+    assert np.any(np.abs(command.tau) > robot.limits.tau_max)
+    assert "breaks" in command.warning and "torque limits" in command.warning
+
+
+def test_the_closed_form_names_an_upper_level_it_cannot_meet(load_robot):
+    """Three levels in a row ask the tip up, then down, then a posture: the middle one is rank
+    deficient in what the first leaves and not met, and is named; the lowest is never named."""
+    robot = load_robot("puma560", "probe")
+    q = robot.configuration("probe_above")
+    robot.update(q, np.zeros(robot.nv))
+    up, down = robot.frame_placement("probe_tip").copy(), robot.frame_placement("probe_tip").copy()
+    up.translation[2] += 0.1
+    down.translation[2] -= 0.1
+    stack = Stack(
+        FrameTask("probe_tip", up, axes=("z",), name="up")
+        / FrameTask("probe_tip", down, axes=("z",), name="down")
+        / PostureTask(kp=1e3)
+    )
+    warning = Controller(robot, stack, backend="analytic").tick(q, np.zeros(robot.nv)).warning
+    assert "levels not met" in warning and "down' (rank 0 of 1, residual 20)" in warning and "posture" not in warning
+    met = Stack(FrameTask("probe_tip", up, axes=("z",), name="up") / PostureTask())
+    assert Controller(robot, met, backend="analytic").tick(q, np.zeros(robot.nv)).warning == ""
+
+
 def test_prepare_runs_between_the_update_and_the_rows(load_robot):
     from wbc.stacks import humanoid_single_support, humanoid_standing
 

@@ -192,8 +192,25 @@ class Simulation:
                 & (self.model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT)
             )
             if motors.size != 1:
-                raise ValueError(f"joint {joint!r} needs exactly one motor in the MJCF, found {motors.size}")
-            index[i] = motors[0]
+                raise ValueError(
+                    f"joint {joint!r} needs exactly one motor in the MJCF, found {motors.size}: every joint but "
+                    "the floating base is torque-controlled (a passive joint is not supported; give it a <motor>)"
+                )
+            a = motors[0]
+            plain = (
+                self.model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
+                and self.model.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_NONE
+                and self.model.actuator_dyntype[a] == mujoco.mjtDyn.mjDYN_NONE
+                and self.model.actuator_gainprm[a, 0] == 1.0
+                and self.model.actuator_gear[a, 0] == 1.0
+            )
+            if not plain:
+                raise ValueError(
+                    f"actuator {self.model.actuator(a).name!r} of joint {joint!r} is not a torque motor (a position or "
+                    "velocity servo, a filtered or geared actuator): the controller commands joint torques, so it "
+                    f'needs <motor joint="{joint}"/> (gear 1, no bias, no dynamics)'
+                )
+            index[i] = a
         return index
 
     # ---- state ----------------------------------------------------------------------------------

@@ -186,3 +186,28 @@ def test_noslip_iterations_are_set_and_checked(load_robot):
     assert Simulation(robot).model.opt.noslip_iterations == 0
     with pytest.raises(ValueError, match="noslip_iterations must be an integer ≥ 0"):
         Simulation(robot, noslip_iterations=-1)
+
+
+SERVO_ARM = """<mujoco><worldbody><body name="link"><joint name="hinge" type="hinge" axis="0 1 0"/>
+<geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1"/></body></worldbody>
+<actuator>{actuator}</actuator></mujoco>"""
+
+
+@pytest.mark.parametrize(
+    ("actuator", "message"),
+    [
+        ('<position joint="hinge" kp="100"/>', "is not a torque motor"),
+        ('<velocity joint="hinge" kv="10"/>', "is not a torque motor"),
+        ('<motor joint="hinge" gear="50"/>', "is not a torque motor"),
+        ("", "passive joint is not supported"),
+    ],
+    ids=["position servo", "velocity servo", "geared", "passive"],
+)
+def test_only_torque_motors_drive_the_joints(actuator, message):
+    """A position servo taken as a torque motor gave 150 N·m for a zero command (issue 10)."""
+    from robots import Robot
+
+    robot = Robot("servo_arm", SERVO_ARM.format(actuator=actuator))
+    with pytest.raises(ValueError, match=message):
+        Simulation(robot)
+    assert Simulation(Robot("motor_arm", SERVO_ARM.format(actuator='<motor joint="hinge"/>'))).robot.k == 1
