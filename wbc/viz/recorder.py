@@ -99,7 +99,8 @@ def _round_parts(kind: str, radius: float, half_length: float) -> list[Part]:
 
 
 def geometry_parts(shape: coal.CollisionGeometry, name: str) -> list[Part]:
-    """The meshcat primitives drawing a coal shape; other shapes than primitives raise ``ValueError``."""
+    """The meshcat primitives drawing a coal shape, or the triangles of a mesh; other shapes raise
+    ``ValueError``."""
     if isinstance(shape, coal.Box):
         return [("box", mg.Box(2 * np.asarray(shape.halfSide)), _IDENTITY)]
     if isinstance(shape, coal.Sphere):
@@ -111,9 +112,14 @@ def geometry_parts(shape: coal.CollisionGeometry, name: str) -> list[Part]:
         return _round_parts("capsule", shape.radius, shape.halfLength)
     if isinstance(shape, coal.Cylinder):
         return _round_parts("cylinder", shape.radius, shape.halfLength)
+    if isinstance(shape, coal.BVHModelBase) and shape.num_tris > 0:
+        # a mesh (STL, OBJ, DAE...), as the loader read it: its vertices already scaled
+        vertices = np.asarray(shape.vertices(), dtype=float)
+        faces = np.array([[t[0], t[1], t[2]] for t in (shape.tri_indices(i) for i in range(shape.num_tris))], dtype=np.uint32)
+        return [("mesh", mg.TriangularMeshGeometry(vertices, faces), _IDENTITY)]
     raise ValueError(
         f"geometry {name!r}: cannot draw a {type(shape).__name__}; "
-        "supported: Box, Sphere, Ellipsoid, Cylinder, Capsule"
+        "supported: Box, Sphere, Ellipsoid, Cylinder, Capsule and triangle meshes"
     )
 
 

@@ -342,6 +342,28 @@ def test_the_live_viewer_waits_for_a_browser(load_robot, browser, tmp_path) -> N
         MeshcatRecorder(robot).wait_for_viewer(1.0)
 
 
+def test_meshes_are_drawn_as_their_triangles(tmp_path) -> None:
+    """A mesh geom (an OBJ tetrahedron, scaled ×2 in the MJCF) is drawn with the vertices the
+    loader read: 4 of them, scaled, and its 4 triangles (issue 10: meshes were refused)."""
+    mesh = tmp_path / "tet.obj"
+    mesh.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    xml = (
+        f'<mujoco><asset><mesh name="tet" file="{mesh}" scale="2 2 2"/></asset><worldbody><body name="link">'
+        '<joint name="hinge" type="hinge" axis="0 1 0"/><geom type="mesh" mesh="tet" mass="1"/></body></worldbody>'
+        '<actuator><motor joint="hinge"/></actuator></mujoco>'
+    )
+    robot = Robot("meshy", xml)
+    with MeshcatRecorder(robot) as rec:
+        rec.add_frame(robot.neutral())
+        page = rec.html()
+    (drawn,) = [c for c in commands(page) if c.get("type") == "set_object" and c["path"].startswith("/meshcat/meshy/")]
+    geometry = drawn["object"]["geometries"][0]
+    assert geometry["type"] == "BufferGeometry"
+    vertices = np.frombuffer(geometry["data"]["attributes"]["position"]["array"].data, dtype=np.float32).reshape(-1, 3)
+    assert vertices.shape == (4, 3) and vertices.max() == pytest.approx(0.2)
+    assert np.frombuffer(geometry["data"]["index"]["array"].data, dtype=np.uint32).size == 12
+
+
 # ---- bad input ----------------------------------------------------------------------------------
 
 
