@@ -39,6 +39,19 @@ ROWS = {"point": (0, 1, 2), "line": (0, 1, 2, 3, 5), "plane": (0, 1, 2, 3, 4, 5)
 """Constrained directions of each contact kind, as indices into (x, y, z, rx, ry, rz)."""
 
 
+def surface_rotation(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.ndarray:
+    """A world rotation for ``Contact(surface=...)``: z the surface's ``normal`` towards the robot,
+    x ``tangent`` (default: world z, or world x for a horizontal surface, made orthogonal to it)."""
+    z = np.asarray(normal, dtype=float)
+    z = z / np.linalg.norm(z)
+    if tangent is None:
+        tangent = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    x = np.asarray(tangent, dtype=float)
+    x = x - (x @ z) * z
+    x = x / np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
 @dataclass
 class Contact:
     """A contact of robot frame ``frame`` with the environment (see the module docstring).

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tasks.contact import Contact
+from tasks.contact import Contact, surface_rotation
 
 
 def _allowed(contact: Contact, force: np.ndarray) -> bool:
@@ -134,3 +134,14 @@ def test_a_contact_on_a_surface_keeps_the_surface_frame_however_the_robot_frame_
         Contact("r_hand", "point", rotation=np.eye(3), surface=wall)
     with pytest.raises(ValueError, match="surface must be a 3×3 rotation"):
         Contact("r_hand", "point", surface=2 * np.eye(3))
+
+
+def test_surface_rotation_puts_z_on_the_normal_and_x_on_the_tangent():
+    wall = surface_rotation((-1.0, 0.0, 0.0))
+    np.testing.assert_allclose(wall.T @ wall, np.eye(3), atol=1e-15)
+    assert np.linalg.det(wall) == pytest.approx(1.0)
+    np.testing.assert_allclose(wall[:, 2], [-1.0, 0.0, 0.0])
+    np.testing.assert_allclose(wall[:, 0], [0.0, 0.0, 1.0])  # the default tangent: up the wall
+    np.testing.assert_allclose(surface_rotation((0.0, 0.0, 2.0))[:, 0], [1.0, 0.0, 0.0])  # a floor: world x
+    tilted = surface_rotation((0.0, 0.0, 1.0), (1.0, 0.0, 0.3))  # the tangent is made orthogonal to the normal
+    np.testing.assert_allclose(tilted[:, 0], [1.0, 0.0, 0.0], atol=1e-15)

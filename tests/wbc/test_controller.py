@@ -126,13 +126,19 @@ def test_infeasible_contact_conditions_are_relaxed_and_reported(load_robot):
     assert np.all(np.isfinite(command.tau))
 
 
-def test_conflicting_levels_are_met_as_well_as_possible(load_robot):
+def _tip_up_and_down(load_robot):
+    """The PUMA at ``probe_above`` and two targets for its tip, 0.1 m above and below it."""
     robot = load_robot("puma560", "probe")
     q = robot.configuration("probe_above")
     robot.update(q, np.zeros(robot.nv))
     up, down = robot.frame_placement("probe_tip").copy(), robot.frame_placement("probe_tip").copy()
     up.translation[2] += 0.1
     down.translation[2] -= 0.1
+    return robot, q, up, down
+
+
+def test_conflicting_levels_are_met_as_well_as_possible(load_robot):
+    robot, q, up, down = _tip_up_and_down(load_robot)
     stack = Stack(FrameTask("probe_tip", up, axes=("z",), name="up") / FrameTask("probe_tip", down, axes=("z",), name="down"))
     for backend in ("hqp", "analytic"):
         command = Controller(robot, stack, backend=backend).tick(q, np.zeros(robot.nv))
@@ -250,12 +256,7 @@ def test_the_closed_form_checks_the_robots_own_limits_without_a_torque_limit(loa
 def test_the_closed_form_names_an_upper_level_it_cannot_meet(load_robot):
     """Three levels in a row ask the tip up, then down, then a posture: the middle one is rank
     deficient in what the first leaves and not met, and is named; the lowest is never named."""
-    robot = load_robot("puma560", "probe")
-    q = robot.configuration("probe_above")
-    robot.update(q, np.zeros(robot.nv))
-    up, down = robot.frame_placement("probe_tip").copy(), robot.frame_placement("probe_tip").copy()
-    up.translation[2] += 0.1
-    down.translation[2] -= 0.1
+    robot, q, up, down = _tip_up_and_down(load_robot)
     stack = Stack(
         FrameTask("probe_tip", up, axes=("z",), name="up")
         / FrameTask("probe_tip", down, axes=("z",), name="down")

@@ -59,7 +59,7 @@ import robots  # noqa: E402
 from robots import Robot  # noqa: E402
 from robots.configurations import TWOBAR_SPHERE_RADIUS  # noqa: E402
 from tasks.aob import AOBController, AOBDesign  # noqa: E402
-from tasks.contact import Contact  # noqa: E402
+from tasks.contact import Contact, surface_rotation  # noqa: E402
 from tasks.contact_space import ContactSpace, ContactSpaceForceTask, LinkContacts  # noqa: E402
 from tasks.force import DampedForceLaw  # noqa: E402
 from tasks.motion import FrameTask, PostureTask  # noqa: E402
@@ -114,12 +114,6 @@ SETTLING_BAND = 0.10
 """Band of the settling time reported per contact, a fraction of the step (10 %; the thesis gives none)."""
 
 
-def _surface(z: tuple[float, float, float], x: tuple[float, float, float]) -> np.ndarray:
-    """World rotation with columns x, z × x, z (z: the surface's normal, towards the robot)."""
-    z_, x_ = np.array(z, float), np.array(x, float)
-    return np.column_stack([x_, np.cross(z_, x_), z_])
-
-
 @dataclass(frozen=True)
 class ContactSpec:
     """One contact of the experiments: its name, the robot site (a point of the link), the
@@ -134,9 +128,9 @@ class ContactSpec:
 
 
 CONTACTS = {
-    "link3": ContactSpec("link3", "link3_contact", _surface((0, -1, 0), (1, 0, 0)), FOREARM_RADIUS, "link3_contact"),
+    "link3": ContactSpec("link3", "link3_contact", surface_rotation((0, -1, 0), (1, 0, 0)), FOREARM_RADIUS, "link3_contact"),
     "table": ContactSpec("table", "bar_table_centre", np.eye(3), TWOBAR_SPHERE_RADIUS, "wrist_center"),
-    "board": ContactSpec("board", "bar_board_centre", _surface((-1, 0, 0), (0, 0, 1)), TWOBAR_SPHERE_RADIUS, "wrist_center"),
+    "board": ContactSpec("board", "bar_board_centre", surface_rotation((-1, 0, 0), (0, 0, 1)), TWOBAR_SPHERE_RADIUS, "wrist_center"),
 }
 
 

@@ -48,7 +48,7 @@ import numpy as np  # noqa: E402
 import robots  # noqa: E402
 from robots import Robot  # noqa: E402
 from tasks.aob import AOBController, AOBDesign  # noqa: E402
-from tasks.contact import Contact  # noqa: E402
+from tasks.contact import Contact, surface_rotation  # noqa: E402
 from tasks.contact_space import ContactSpace, ContactSpaceForceTask, LinkContacts  # noqa: E402
 from tasks.force import DampedForceLaw  # noqa: E402
 from tasks.motion import FrameTask, PostureTask  # noqa: E402
@@ -84,15 +84,6 @@ SCRIPT_LIMIT_S = 120.0
 
 SETTLE_BAND = 0.2
 """The stiffness estimate has settled once it stays within ±20 % of its value at the end of the press."""
-
-
-def _surface(normal: np.ndarray) -> np.ndarray:
-    """A world rotation whose z is −``normal`` (the contact frame's z points into the robot)."""
-    z = -normal
-    x = np.array([0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    x = x - (x @ z) * z
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 @dataclass(frozen=True)
@@ -194,7 +185,7 @@ class TeleopRig:
         self.robot.update(self.q0, np.zeros(self.robot.nv))
         self.start = self.robot.frame_placement("probe_tip").translation.copy()
         self.contacts = {
-            axis: Contact("probe_tip", "point", stiffness=cfg.nominal_stiffness, surface=_surface(NORMALS[axis]), name=axis)
+            axis: Contact("probe_tip", "point", stiffness=cfg.nominal_stiffness, surface=surface_rotation(-NORMALS[axis]), name=axis)
             for axis in AXES
         }
 
@@ -246,7 +237,7 @@ class TeleopRig:
         )
         return {a: DampedForceLaw(PIDForceController(design), cfg.velocity_damping) for a in AXES}
 
-    def stack(self) -> tuple[Stack, ContactSpaceForceTask, FrameTask, PostureTask | None]:
+    def stack(self) -> tuple[Stack, ContactSpaceForceTask, PostureTask | None]:
         """Force in x, y, z and the tip's orientation on one level; the mobile base's posture below."""
         cfg = self.config
         space = ContactSpace([LinkContacts("probe_tip", tuple(self.contacts[a] for a in AXES))])
@@ -254,11 +245,11 @@ class TeleopRig:
         orientation = FrameTask("probe_tip", axes=("rx", "ry", "rz"), kp=cfg.motion_kp, kd=cfg.motion_kd, name="tip-orientation")
         orientation.target = self.robot.frame_placement("probe_tip").copy()
         if cfg.base == "fixed":
-            return Stack(force + orientation, contacts=list(self.contacts.values())), force, orientation, None
+            return Stack(force + orientation, contacts=list(self.contacts.values())), force, None
         joints = ("base_x", "base_y", "base_yaw")
         base = PostureTask(joints=joints, kp=cfg.base_kp, kd=cfg.base_kd, name="base")
         base.target = np.array([self.q0[self.robot.actuated_joints.index(j)] for j in joints])
-        return Stack((force + orientation) / base, contacts=list(self.contacts.values())), force, orientation, base
+        return Stack((force + orientation) / base, contacts=list(self.contacts.values())), force, base
 
     # ---- the run --------------------------------------------------------------------------------
 
@@ -268,7 +259,7 @@ class TeleopRig:
             raise ValueError(f"duration = {duration!r} s is invalid: must be finite and > 0")
         cfg, robot = self.config, self.robot
         s_p, s_f = cfg.position_scale, cfg.force_scale
-        stack, force, _, base = self.stack()
+        stack, force, base = self.stack()
         controller = Controller(robot, stack, backend=cfg.backend, joint_damping=True)
         objects = self.scene()
         sim = Simulation(
