@@ -1,4 +1,4 @@
-"""The PUMA560 force-control rig of Park 2006, Ch. 2.4, in MuJoCo (helper of :mod:`force_steps`).
+"""The PUMA560 force-control rig of Park 2006, Ch. 2.4, in MuJoCo (helper of :mod:`wbc.experiments.force_steps`).
 
 A rig is the probe tip pressing on a compliant environment (the programmable DELTA spring or the
 table), the vertical (contact-normal) force driven by a force law (the Active Observer or the PI
