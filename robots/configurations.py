@@ -23,6 +23,8 @@ import numpy as np
 import pinocchio as pin
 import placo
 
+from robots.robot import checked_vector
+
 if TYPE_CHECKING:
     from robots.robot import Robot
 
@@ -109,7 +111,7 @@ class _IK:
     the joint limits.
     """
 
-    def __init__(self, robot: Robot, seed: dict[str, float] | None = None):
+    def __init__(self, robot: Robot, seed: dict[str, float] | np.ndarray | None = None):
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "robot.xml"
             path.write_text(_placo_xml(robot.xml))
@@ -118,8 +120,8 @@ class _IK:
         self.robot = robot
         # placo adds a free-flyer to a model whose root body has no joint: pin it to the world then.
         self.offset = self.wrapper.model.nq - robot.nq
-        q0 = robot.neutral()
-        for joint, value in (seed or {}).items():
+        q0 = np.array(seed, dtype=float) if isinstance(seed, np.ndarray) else robot.neutral()
+        for joint, value in (seed if isinstance(seed, dict) else {}).items():
             q0[robot.model.joints[robot.model.getJointId(joint)].idx_q] = value
         self.wrapper.state.q = np.concatenate([[0, 0, 0, 0, 0, 0, 1][: self.offset], q0])
         self.wrapper.update_kinematics()
@@ -239,6 +241,28 @@ def humanoid_stand(robot: Robot, stance: Stance = HUMANOID_STANCE) -> np.ndarray
     ik.upright("pelvis")
     ik.upright("torso")
     ik.posture()
+    return ik.solve("stand")
+
+
+def stand_on_soles(robot: Robot, seed: np.ndarray | None = None) -> np.ndarray:
+    """Standing, for any humanoid with :class:`~robots.humanoid.HumanoidFrames`: from ``seed``
+    (default the neutral pose; its knees should be bent), the soles flat on the ground at
+    (0, ±w, 0) with ``w`` the seed's half distance between them, the CoM above the stance centre at
+    the seed's height above the soles, pelvis and torso upright, the seed's joint angles preferred."""
+    if robot.frames is None:
+        raise ValueError(f"robot {robot.name!r} has no HumanoidFrames: cannot tell its soles to stand on")
+    seed = robot.neutral() if seed is None else checked_vector("seed", seed, robot.nq)
+    robot.update(seed, np.zeros(robot.nv))
+    left, right = (robot.frame_placement(robot.frames.soles[s].frame).translation for s in ("left", "right"))
+    half_width = float(np.linalg.norm((left - right)[:2])) / 2
+    height = float(robot.com[2] - (left[2] + right[2]) / 2)
+    ik = _IK(robot, seed=seed)
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        ik.frame(robot.frames.soles[side].frame, np.array([0.0, sign * half_width, 0.0]))
+    ik.com(np.array([0.0, 0.0, height]))
+    ik.upright(robot.frames.pelvis)
+    ik.upright(robot.frames.torso)
+    ik.posture(preferred=dict(zip(robot.actuated_joints, seed[robot.nq - robot.k :].tolist())))
     return ik.solve("stand")
 
 

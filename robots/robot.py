@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import difflib
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +27,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import scipy.linalg
+
+from robots.humanoid import HumanoidFrames
 
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -65,7 +67,9 @@ class Robot:
     """A Pinocchio model with the thesis's per-tick rigid-body quantities.
 
     Build it with :func:`robots.load`. ``xml`` is the MJCF text the model was read from; the
-    simulator builds its MuJoCo model from the same text.
+    simulator builds its MuJoCo model from the same text. ``frames`` says which frames are a
+    humanoid's soles, pelvis, torso, head and hands (None for other robots); ``fixed_joints`` the
+    joints of the source description that were fixed (passive or mimic joints of a URDF).
     """
 
     def __init__(
@@ -73,9 +77,12 @@ class Robot:
         name: str,
         xml: str,
         configurations: dict[str, Callable[[Robot], np.ndarray]] | None = None,
+        frames: HumanoidFrames | None = None,
+        fixed_joints: Sequence[str] = (),
     ):
         self.name = name
         self.xml = xml
+        self.fixed_joints = list(fixed_joints)
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / f"{name}.xml"
             path.write_text(xml)
@@ -110,6 +117,9 @@ class Robot:
         self._A_inv: np.ndarray | None = None
         self._centroidal_data = self.model.createData()
         self._centroidal_cache: tuple[np.ndarray, np.ndarray] | None = None
+        if frames is not None:
+            frames.check(name, self.frame_names, self.actuated_joints)
+        self.frames = frames
 
     def _unique_frame_ids(self) -> dict[str, int]:
         """Frame name → index; a name shared by two frames (say a body and a site) is an error."""
@@ -149,6 +159,31 @@ class Robot:
     def configuration_names(self) -> list[str]:
         """Names of the named initial configurations available for this robot."""
         return sorted(self._solvers)
+
+    def add_configurations(self, solvers: dict[str, Callable[[Robot], np.ndarray]]) -> None:
+        """Name more configurations, each given by a function of the robot returning q (nq,)."""
+        self._solvers.update(solvers)
+
+    def q_from_joint_values(self, values: dict[str, Sequence[float]]) -> np.ndarray:
+        """q (nq,) from joint name → its coordinates (an SRDF ``group_state``: the free joint's as
+        x y z qx qy qz qw), the neutral value for joints not named; names the model does not have
+        (joints fixed in it) are skipped, wrong sizes are a ``ValueError``."""
+        q = self.neutral()
+        for name, value in values.items():
+            if not self.model.existJointName(name):
+                continue
+            joint = self.model.joints[self.model.getJointId(name)]
+            if len(value) != joint.nq:
+                raise ValueError(f"joint {name!r} of {self.name!r} has {joint.nq} coordinates, got {len(value)}")
+            q[joint.idx_q : joint.idx_q + joint.nq] = value
+        return q
+
+    def q_from_mujoco_qpos(self, qpos: np.ndarray) -> np.ndarray:
+        """q (nq,) from MuJoCo's qpos of the same model (the free joint's quaternion w x y z)."""
+        q = checked_vector("qpos", qpos, self.nq).copy()
+        if self.floating:
+            q[3:7] = qpos[[4, 5, 6, 3]]
+        return q
 
     def configuration(self, name: str) -> np.ndarray:
         """A named initial configuration (nq,), e.g. ``"stand"``; unknown names list the known ones.

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from importlib import metadata
 from pathlib import Path
 
 import pytest
@@ -43,3 +44,14 @@ def test_a_behaviour_written_in_a_page_squats_and_waves():
     out = _run("custom_behaviour.py")
     assert out.startswith("fell: False")
     assert float(out.split("CoM tracking RMS")[1].split("mm")[0]) < 20.0
+
+
+@pytest.mark.skipif(
+    not any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions()),
+    reason="example-robot-data is not installed",
+)
+def test_talos_from_its_urdf_balances_through_the_push():
+    out = _run("talos_balance.py", "2.0")
+    assert "32 actuated joints" in out and "'left_sole_link_centre'" in out and "'half_sitting', 'stand'" in out
+    assert "fell: False" in out and "0 warnings" in out
+    assert float(out.split("largest")[1].split("mm")[0]) < 20.0

@@ -208,9 +208,12 @@ def _demo(args: argparse.Namespace) -> int:
         if args.name != "stand":
             raise ValueError("--find-limit searches the standing demo's push limit: use it with 'wbc demo stand'")
         directions = [args.push_direction] if args.push_direction else sorted(demo.DIRECTIONS)
-        limits = {d: demo.find_push_limit(d, args.backend, args.push_duration, progress=progress) for d in directions}
+        limits = {
+            d: demo.find_push_limit(d, args.backend, args.push_duration, progress=progress, robot=args.robot, srdf=args.srdf)
+            for d in directions
+        }
         result = {
-            "demo": "stand", "backend": args.backend, "push_duration_s": args.push_duration, "push_limit_N": limits,
+            "demo": "stand", "robot": args.robot, "backend": args.backend, "push_duration_s": args.push_duration, "push_limit_N": limits,
             "search_N": {"high": demo.PUSH_SEARCH_HIGH, "resolution": demo.PUSH_SEARCH_RESOLUTION},
             "warnings": [f"{d}: stood at the search's ceiling, {limit:g} N: the limit is higher" for d, limit in limits.items()
                          if limit >= demo.PUSH_SEARCH_HIGH],
@@ -220,6 +223,7 @@ def _demo(args: argparse.Namespace) -> int:
     result = demo.demo(
         args.name, args.backend, args.duration, args.push or 0.0, args.push_time, args.push_duration,
         args.push_direction or "x", args.abrupt, args.html, args.live, progress=progress, force_law=args.force_law,
+        robot=args.robot, srdf=args.srdf,
     )
     _print(result, args.json)
     return 1 if result["fell"] else 0
@@ -289,13 +293,19 @@ def _robots(args: argparse.Namespace) -> int:
     import robots
 
     result = {}
-    for name in sorted(robots.ROBOTS):
-        r = robots.load(name)
+    for name in sorted(robots.ROBOTS) + sorted(robots.EXAMPLE_ROBOTS):
+        try:
+            r = robots.load(name)
+        except KeyError as missing:  # example-robot-data not installed
+            result[name] = {"available": False, "why": str(missing).strip("'\"")}
+            continue
         result[name] = {
+            "available": True,
             "floating_base": r.floating,
             "actuated_joints": r.k,
             "mass_kg": round(r.mass, 3),
             "configurations": r.configuration_names,
+            "soles": {side: sole.frame for side, sole in r.frames.soles.items()} if r.frames else None,
         }
     _print(result, args.json)
     return 0
@@ -338,6 +348,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--find-limit", action="store_true", help="stand: search the largest push survived (bisection, 10 N)")
     demo.add_argument("--abrupt", action="store_true", help="switch contacts at once, without the force ramps of Ch. 5.3")
     demo.add_argument("--force-law", choices=["aob", "pid"], default="aob", help="wipe: the force controller (default aob, the Active Observer)")
+    demo.add_argument("--robot", default="humanoid", metavar="NAME_OR_FILE",
+                      help="stand: the robot, a name (humanoid, talos, talos_full) or a .urdf / .xml file (default humanoid)")
+    demo.add_argument("--srdf", metavar="FILE", default=None, help="stand: the SRDF of a --robot URDF (poses, passive joints, rotors)")
     demo.add_argument("--json", action="store_true", help="print one strict-JSON object on stdout (progress goes to stderr)")
     demo.set_defaults(run=_demo)
 

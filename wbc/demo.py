@@ -19,6 +19,8 @@ import numpy as np
 
 import robots
 from wbc.behaviours import Push, run
+from wbc.stacks import frames_of
+from wbc.behaviours.runner import body_of
 from wbc.behaviours.jump import Jump
 from wbc.behaviours.stand import Stand
 from wbc.behaviours.walk import Walk
@@ -51,14 +53,17 @@ def demo(
     live: bool = False,
     progress: Callable[[str], None] | None = None,
     force_law: str = "aob",
+    robot: str = "humanoid",
+    srdf: str | Path | None = None,
 ) -> dict:
     """Run the demo ``name`` (see ``DEMOS``) and return its metrics.
 
     A push of ``push`` N along ``push_direction`` ("x" or "y") acts on the torso for
     ``push_duration`` s from ``push_time`` s (default: 1 s standing, mid-walk, at the squat).
     ``abrupt`` switches contacts without the 5.3 force ramps. ``force_law`` ("aob" or "pid") is
-    the wiping demo's force controller. Bad values raise ``ValueError`` naming the option and
-    what is allowed.
+    the wiping demo's force controller. ``robot`` (with ``srdf``) is what ``robots.load`` takes —
+    a name or a URDF/MJCF file — for the standing demo; the others are the built-in humanoid's.
+    Bad values raise ``ValueError`` naming the option and what is allowed.
     """
     if name not in DEMOS:
         raise ValueError(f"unknown demo {name!r}; choose from {DEMOS}")
@@ -74,15 +79,18 @@ def demo(
         raise ValueError(f"--force-law must be one of {FORCE_LAWS}, got {force_law!r}")
     if force_law != "aob" and name != "wipe":
         raise ValueError("--force-law chooses the wiping demo's force controller: use it with 'wbc demo wipe'")
-    robot = robots.load("humanoid")
-    behaviour = Wipe(robot, force_law=force_law) if name == "wipe" else _behaviour(name, robot, duration)
+    if (robot != "humanoid" or srdf is not None) and name != "stand":
+        raise ValueError(f"--robot and --srdf work with 'wbc demo stand'; {name!r} is built for the built-in humanoid")
+    model = robots.load(robot, srdf=srdf) if srdf is not None else robots.load(robot)
+    behaviour = Wipe(model, force_law=force_law) if name == "wipe" else _behaviour(name, model, duration)
     length = duration if duration is not None else behaviour.duration + (0.0 if name == "stand" else 1.0)
     if push_time is None:
         push_time = {"stand": 1.0, "walk": 0.45 * length, "jump": 0.5, "wipe": 0.45 * length}[name]
     if push > 0 and push_time >= length:
         raise ValueError(f"the push at {push_time} s would come after the end of the run ({length} s); "
                          f"lengthen --duration or move --push-time")
-    pushes = [Push(push_time, tuple(push * DIRECTIONS[push_direction]), push_duration)] if push > 0 else []
+    torso = body_of(model, frames_of(model).torso)
+    pushes = [Push(push_time, tuple(push * DIRECTIONS[push_direction]), push_duration, torso)] if push > 0 else []
     result = run(behaviour, backend, length, pushes, abrupt, html, live, progress=progress)
     if backend == "analytic":
         result["backend_note"] = ANALYTIC_NOTE
@@ -96,14 +104,17 @@ def find_push_limit(
     high: float = PUSH_SEARCH_HIGH,
     resolution: float = PUSH_SEARCH_RESOLUTION,
     progress: Callable[[str], None] | None = None,
+    robot: str = "humanoid",
+    srdf: str | Path | None = None,
 ) -> float:
     """The largest push (N, to ``resolution``) on the torso along ``direction`` for
     ``push_duration`` s that the standing humanoid survives: bisection over multiples of
-    ``resolution`` in [0, ``high``] N, one 3 s standing run per trial with the push at 1 s. If it
+    ``resolution`` in [0, ``high``] N, one 3 s standing run per trial with the push at 1 s (of
+    ``robot``, as :func:`demo` takes it). If it
     survives ``high`` itself, ``high`` is returned (the search's ceiling, not a limit)."""
 
     def stands(force: float) -> bool:
-        outcome = demo("stand", backend, STAND_DURATION, force, 1.0, push_duration, direction)
+        outcome = demo("stand", backend, STAND_DURATION, force, 1.0, push_duration, direction, robot=robot, srdf=srdf)
         if progress is not None:
             progress(f"push limit {direction}: {force:g} N for {push_duration:g} s: {'fell' if outcome['fell'] else 'stood'}")
         return not outcome["fell"]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robots import Robot
+from robots import HumanoidFrames, Robot
 from tasks.contact import Contact
 from tasks.limits import TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
@@ -25,10 +25,21 @@ sole 0.107 m of slide and the CoP inside on 83 % of loaded ticks; with 80 % of i
 87 %)."""
 
 
-def feet(*frames: str, mu: float = 0.8, support: float = SUPPORT) -> list[Contact]:
-    """Plane contacts of the humanoid's soles (default: both), CoP within ``support`` of the sole."""
-    size = (SOLE[0] * support, SOLE[1] * support)
+def feet(*frames: str, mu: float = 0.8, support: float = SUPPORT, sole: tuple[float, float] = SOLE) -> list[Contact]:
+    """Plane contacts of soles of size ``sole`` (l_x, l_y m; default the built-in humanoid's, both
+    its soles), CoP within ``support`` of the sole."""
+    size = (sole[0] * support, sole[1] * support)
     return [Contact(f, "plane", mu=mu, size=size) for f in frames or ("l_sole", "r_sole")]
+
+
+def frames_of(robot: Robot) -> HumanoidFrames:
+    """``robot.frames``, or a ``ValueError`` saying how to give them."""
+    if robot.frames is None or not robot.frames.arm_joints:
+        raise ValueError(
+            f"robot {robot.name!r} has no HumanoidFrames (soles, pelvis, torso, arm joints): "
+            "pass robots.load(..., frames=HumanoidFrames(...)) for the humanoid behaviours"
+        )
+    return robot.frames
 
 
 def humanoid_standing(robot: Robot, q0: np.ndarray, limits: bool = True) -> Stack:
@@ -37,24 +48,28 @@ def humanoid_standing(robot: Robot, q0: np.ndarray, limits: bool = True) -> Stac
     Gains are those of a unit-mass PD: CoM 60 1/s², 15 1/s; orientations 100, 20; posture 30, 10.
     The references are the configuration ``q0``'s (set them each tick to move).
     """
+    frames = frames_of(robot)
     robot.update(q0, np.zeros(robot.nv))
     com = CoMTask(robot.com.copy(), kp=60.0, kd=15.0)
-    chest = FrameTask("torso", axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="chest")
-    hip = FrameTask("pelvis", axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="hip")
+    chest = FrameTask(frames.torso, axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="chest")
+    hip = FrameTask(frames.pelvis, axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="hip")
     posture = PostureTask(q0[robot.nq - robot.k :].copy(), kp=30.0, kd=10.0)
-    return Stack(com / (chest + hip) / posture, contacts=feet(), limits=[TorqueLimits()] if limits else [])
+    soles = [feet(s.frame, sole=s.size)[0] for s in frames.soles.values()]
+    return Stack(com / (chest + hip) / posture, contacts=soles, limits=[TorqueLimits()] if limits else [])
 
 
 def humanoid_single_support(robot: Robot, q0: np.ndarray, limits: bool = True) -> Stack:
     """Stand on the left foot, the right foot a swing task: (swing + CoM) / chest + hip / posture."""
+    frames = frames_of(robot)
+    left, right = frames.soles["left"], frames.soles["right"]
     robot.update(q0, np.zeros(robot.nv))
-    swing = FrameTask("r_sole", robot.frame_placement("r_sole").copy(), kp=100.0, kd=20.0, name="swing")
+    swing = FrameTask(right.frame, robot.frame_placement(right.frame).copy(), kp=100.0, kd=20.0, name="swing")
     com = CoMTask(robot.com.copy(), kp=60.0, kd=15.0)
-    chest = FrameTask("torso", axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="chest")
-    hip = FrameTask("pelvis", axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="hip")
+    chest = FrameTask(frames.torso, axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="chest")
+    hip = FrameTask(frames.pelvis, axes=("rx", "ry", "rz"), kp=100.0, kd=20.0, name="hip")
     posture = PostureTask(q0[robot.nq - robot.k :].copy(), kp=30.0, kd=10.0)
     stack = (swing + com) / (chest + hip) / posture
-    return Stack(stack, contacts=feet("l_sole"), limits=[TorqueLimits()] if limits else [])
+    return Stack(stack, contacts=feet(left.frame, sole=left.size), limits=[TorqueLimits()] if limits else [])
 
 
 def puma_tracking(robot: Robot, q0: np.ndarray) -> Stack:

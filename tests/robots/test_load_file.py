@@ -62,9 +62,16 @@ def test_a_file_with_includes_and_meshes_loads_as_mujoco_reads_it(arm_file, tmp_
 def test_bad_files_are_named(tmp_path):
     with pytest.raises(FileNotFoundError, match="no MJCF file"):
         robots.load(tmp_path / "missing.xml")
-    (tmp_path / "arm.urdf").write_text("<robot name='a'/>")
-    with pytest.raises(ValueError, match="URDF is not read yet"):
+    (tmp_path / "arm.urdf").write_text("<mujoco model='a'/>")
+    with pytest.raises(ValueError, match="arm.urdf' is not a URDF"):
         robots.load(tmp_path / "arm.urdf")
     (tmp_path / "broken.xml").write_text("<mujoco><worldbody><body><joint type='nonsense'/></body></worldbody></mujoco>")
     with pytest.raises(ValueError, match="broken.xml' is not a valid MJCF description"):
         robots.load(tmp_path / "broken.xml")
+
+
+def test_an_mjcf_files_keyframes_are_its_named_configurations(arm_file):
+    arm_file.write_text(MAIN.replace("</mujoco>", '<keyframe><key name="reach" qpos="0.4 -1.2"/></keyframe></mujoco>'))
+    robot = robots.load(arm_file)
+    assert robot.configuration_names == ["reach"] and robot.frames is None
+    np.testing.assert_array_equal(robot.configuration("reach"), [0.4, -1.2])

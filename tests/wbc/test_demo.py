@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from importlib import metadata
 
 import pytest
 
@@ -46,6 +47,30 @@ def test_stand_with_a_side_push_reports_it(capsys):
     assert result["swing_rms_m"] is None and result["warnings_total"] == 0
 
 
+needs_talos = pytest.mark.skipif(
+    not any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions()),
+    reason="example-robot-data is not installed",
+)
+
+
+@needs_talos
+def test_talos_stands_through_a_push_and_its_recording_shows_its_meshes(tmp_path, screenshot):
+    html = tmp_path / "talos.html"
+    out = subprocess.run(
+        [sys.executable, "-m", "wbc.cli", "demo", "stand", "--robot", "talos", "--push", "60", "--duration", "2",
+         "--html", str(html), "--json"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert out.returncode == 0, out.stderr
+    result = _strict(out.stdout)
+    assert result["robot"] == "talos" and result["fell"] is False and result["warnings_total"] == 0
+    assert result["pushes"][0]["body"] == "torso_2_link" and result["com_error_max_m"] < 0.02
+    page = html.read_text()
+    assert page.count("BufferGeometry") > 50  # Talos's STL meshes, drawn as triangles
+    dark = screenshot(html, 4000).mean(axis=2) < 60  # Talos's black limbs; floor and sky are light
+    assert dark[100:350, 300:500].sum() > 2000
+
+
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
@@ -55,6 +80,8 @@ def test_stand_with_a_side_push_reports_it(capsys):
         (["demo", "stand", "--push", "-5"], "--push must be a force ≥ 0"),
         (["demo", "walk", "--html", "/no/such/folder/w.html"], "does not exist"),
         (["demo", "walk", "--force-law", "pid"], "use it with 'wbc demo wipe'"),
+        (["demo", "walk", "--robot", "talos"], "--robot and --srdf work with 'wbc demo stand'"),
+        (["demo", "stand", "--robot", "tallos"], "unknown robot 'tallos'"),
     ],
 )
 def test_bad_input_is_refused_before_simulating(argv, message, capsys):

@@ -15,12 +15,8 @@ import pinocchio as pin
 from robots import Robot
 from tasks.contact import Contact
 from tasks.motion import CoMTask, FrameTask, PostureTask
-from wbc.behaviours.gait import SIDES
-from wbc.stacks import SOLE, feet
+from wbc.stacks import feet, frames_of
 
-SOLES = {"left": "l_sole", "right": "r_sole"}
-"""The humanoid's sole frames by side."""
-ARM_PREFIXES = ("l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist")
 SOLE_GAINS = (900.0, 60.0)
 """K_p (1/s²), K_d (1/s) of a sole in the air: stiff, so that it lands where and as flat as
 planned. (With the joints' damping compensated, 400 and 40 measure the same on a 1.2 m walk,
@@ -44,30 +40,34 @@ def yaw_of(R: np.ndarray) -> float:
 
 
 class HumanoidTasks:
-    """The tasks and contacts of a humanoid standing at ``q0`` (references at ``q0``)."""
+    """The tasks and contacts of a humanoid standing at ``q0`` (references at ``q0``), on the
+    frames of ``robot.frames``."""
 
     def __init__(self, robot: Robot, q0: np.ndarray):
+        frames = frames_of(robot)
         robot.update(q0, np.zeros(robot.nv))
         self.robot = robot
         self.com = CoMTask(robot.com.copy(), kp=60.0, kd=15.0)
         self.soles = {
-            side: FrameTask(SOLES[side], robot.frame_placement(SOLES[side]).copy(), kp=SOLE_GAINS[0], kd=SOLE_GAINS[1], name=f"{side}-sole")
-            for side in SIDES
+            side: FrameTask(sole.frame, robot.frame_placement(sole.frame).copy(), kp=SOLE_GAINS[0], kd=SOLE_GAINS[1], name=f"{side}-sole")
+            for side, sole in frames.soles.items()
         }
-        self.orientations = [
-            FrameTask(frame, axes=("rx", "ry", "rz"), kp=kp, kd=kd, name=name)
-            for frame, name, kp, kd in (("pelvis", "hip", 100.0, 20.0), ("torso", "chest", 100.0, 20.0), ("head", "head", 30.0, 10.0))
-        ]
+        orientations = [(frames.pelvis, "hip", 100.0, 20.0), (frames.torso, "chest", 100.0, 20.0)]
+        if frames.head is not None:
+            orientations.append((frames.head, "head", 30.0, 10.0))
+        self.orientations = [FrameTask(frame, axes=("rx", "ry", "rz"), kp=kp, kd=kd, name=name) for frame, name, kp, kd in orientations]
         self.upright = {t.name: robot.frame_placement(t.frame).rotation.copy() for t in self.orientations}
         joints = q0[robot.nq - robot.k :]
-        arms = [j for j in robot.actuated_joints if j.startswith(ARM_PREFIXES)]
+        arms = list(frames.arm_joints)
         self.arms = PostureTask(
             np.array([joints[robot.actuated_joints.index(j)] for j in arms]), joints=arms, kp=30.0, kd=10.0, weight=ARM_WEIGHT, name="arms"
         )
         self.posture = PostureTask(joints.copy(), kp=30.0, kd=10.0)
-        self.contacts: dict[str, Contact] = dict(zip(SIDES, feet(SOLES["left"], SOLES["right"])))
+        self.contacts: dict[str, Contact] = {
+            side: feet(sole.frame, sole=sole.size)[0] for side, sole in frames.soles.items()
+        }
         # The whole soles: the contacts' CoP regions are ``wbc.stacks.SUPPORT`` of them.
-        self.surfaces = {c.name: SOLE for c in self.contacts.values()}
+        self.surfaces = {self.contacts[side].name: sole.size for side, sole in frames.soles.items()}
 
     def face(self, heading: float, rate: float = 0.0) -> None:
         """Turn the hip, chest and head references to ``heading`` rad, turning at ``rate`` rad/s."""

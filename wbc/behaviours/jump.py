@@ -16,8 +16,8 @@ import numpy as np
 
 from robots import Robot
 from wbc.behaviours.behaviour import Behaviour, Phase, Sensed
-from wbc.behaviours.body import SIDES, SOLES, HumanoidTasks
-from wbc.behaviours.gait import blend, smooth
+from wbc.behaviours.body import HumanoidTasks
+from wbc.behaviours.gait import SIDES, blend, smooth
 from wbc.behaviours.lipm import GRAVITY
 
 LANDING_GAINS = (25.0, 10.0)
@@ -70,8 +70,8 @@ class Jump(Behaviour):
         self.height = float(robot.com[2])
         self.top = self.height + rise
         self.com_xy = robot.com[:2].copy()
-        self.sole_drop = {side: self.height - robot.frame_placement(SOLES[side]).translation[2] for side in SIDES}
-        self.takeoff_soles = {side: robot.frame_placement(SOLES[side]).copy() for side in SIDES}
+        self.sole_drop = {side: self.height - robot.frame_placement(robot.frames.soles[side].frame).translation[2] for side in SIDES}
+        self.takeoff_soles = {side: robot.frame_placement(robot.frames.soles[side].frame).copy() for side in SIDES}
         self.squat_depth = squat
         self.takeoff_height = self.top + extension
         self.thrust = quintic((self.top - squat, 0.0, 0.0), (self.takeoff_height, takeoff_speed, -GRAVITY), thrust_time)

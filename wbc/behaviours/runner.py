@@ -17,10 +17,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 
 from robots import Robot
+from robots.humanoid import sole_rectangle
 from tasks.motion import CoMTask, FrameTask
 from wbc.behaviours.behaviour import Behaviour, Schedule, Sensed
 from wbc.controller import BACKENDS, Controller
@@ -162,6 +164,36 @@ def run(
     return result
 
 
+SURFACE_MISMATCH = 5e-3
+"""A plane contact's declared surface and its body's collision footprint may differ by this, m."""
+
+
+def startup_checks(behaviour: Behaviour, sim: Simulation) -> list[str]:
+    """What is wrong with the initial state before the first tick, as warnings: bodies that
+    penetrate each other or the scene (``Simulation.penetrations``), and plane contacts whose
+    declared surface (``Behaviour.surface``) differs from the footprint of the body's collision
+    geometry by more than ``SURFACE_MISMATCH`` (the controller would hold a CoP the foot has not)."""
+    said = [f"initial state: penetration {p}" for p in sim.penetrations()]
+    model, data = sim.model, sim.data
+    for name, contact in behaviour.contacts.items():
+        if contact.kind != "plane":
+            continue
+        site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, contact.frame)
+        body = int(model.site_bodyid[site]) if site >= 0 else mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, contact.frame)
+        try:
+            low, high, _ = sole_rectangle(model, data, body)
+        except ValueError as error:
+            said.append(f"contact {name!r}: {error}")
+            continue
+        footprint, declared = high[:2] - low[:2], np.asarray(behaviour.surface(name))
+        if np.abs(footprint - declared).max() > SURFACE_MISMATCH:
+            said.append(
+                f"contact {name!r}: declared surface {declared[0]:.3f} × {declared[1]:.3f} m, but its collision "
+                f"geometry stands on {footprint[0]:.3f} × {footprint[1]:.3f} m"
+            )
+    return said
+
+
 LIVE_WAIT_S = 60.0
 """How long (s) a live run waits for a browser to open its viewer before it starts anyway."""
 
@@ -175,7 +207,8 @@ class Metrics:
       ``distance_m``: the path of the middle of the contact frames, sampled at each of them;
       ``average_speed_mps``: that distance over the time from the first swing to the last
       contact made; ``turned_deg``: the pelvis's heading change, unwrapped;
-    * ``com_rms_m``: RMS distance between the CoM and its task's target; ``swing_rms_m``: RMS
+    * ``com_rms_m`` (``com_error_max_m``): RMS (largest) distance between the CoM and its task's
+      target; ``swing_rms_m``: RMS
       position error of the tasks moving a contact frame through the air (a swinging sole);
     * ``jump_height_m``: the highest the lowest sole corner rose above the ground;
     * ``cone_violation_fraction``: of the ticks a contact body carried more than ``LOADED`` of
@@ -213,13 +246,14 @@ class Metrics:
         self.lowest_max = 0.0
         self.posture_error = self.slide = 0.0
         self._held_at: dict[str, np.ndarray] = {}
-        self.warnings: list[str] = []
+        self.warnings: list[str] = startup_checks(behaviour, sim)
         self.pushes: list = []
         self.fell_at: float | None = None
         self.com_path, self.foot_paths = [], {name: [] for name in behaviour.contacts}
         self.touchdowns: list[tuple[float, np.ndarray]] = []
         self._points: list = []
-        self._yaw0 = _yaw(robot.frame_placement("pelvis").rotation) if "pelvis" in robot.frame_names else 0.0
+        self._pelvis = robot.frames.pelvis if robot.frames is not None else None
+        self._yaw0 = _yaw(robot.frame_placement(self._pelvis).rotation) if self._pelvis else 0.0
         self._yaw_turned, self._yaw_last = 0.0, self._yaw0
         self._phase_name = None
 
@@ -274,8 +308,8 @@ class Metrics:
                 sole_middle = np.mean([robot.frame_placement(c.frame).translation for c in self.behaviour.contacts.values()], axis=0)
                 self.touchdowns.append((self.sim.t, sole_middle))
             self._phase_name = phase.name
-        if "pelvis" in robot.frame_names:
-            yaw = _yaw(robot.frame_placement("pelvis").rotation)
+        if self._pelvis:
+            yaw = _yaw(robot.frame_placement(self._pelvis).rotation)
             self._yaw_turned += float(np.arctan2(np.sin(yaw - self._yaw_last), np.cos(yaw - self._yaw_last)))
             self._yaw_last = yaw
 
@@ -350,6 +384,7 @@ class Metrics:
         rms = {k: float(np.sqrt(np.mean(np.square(v)))) if v else None for k, v in self.errors.items()}
         return {
             "demo": self.behaviour.name,
+            "robot": self.robot.name,
             "fell": self.fell_at is not None,
             "fell_at_s": self.fell_at,
             "steps": steps,
@@ -357,6 +392,7 @@ class Metrics:
             "average_speed_mps": distance / walking if walking > 0 else 0.0,
             "turned_deg": float(np.degrees(self._yaw_turned)),
             "com_rms_m": rms["com"],
+            "com_error_max_m": max(self.errors["com"], default=None),
             "swing_rms_m": rms["swing"],
             "jump_height_m": self.lowest_max,
             "cone_violation_fraction": self.cone_ticks / self.loaded_ticks if self.loaded_ticks else 0.0,

@@ -17,8 +17,8 @@ import pinocchio as pin
 
 from robots import Robot
 from wbc.behaviours.behaviour import Behaviour, Phase
-from wbc.behaviours.body import SIDES, SOLES, HumanoidTasks, yaw_rotation
-from wbc.behaviours.gait import Move, WalkPlan, blend, footsteps, smooth, straight, turn
+from wbc.behaviours.body import HumanoidTasks, yaw_rotation
+from wbc.behaviours.gait import SIDES, Move, WalkPlan, blend, footsteps, smooth, straight, turn
 
 WALK_RISE = 0.05
 """How much (m) the CoM rises from the standing pose before the first step. The stand's knees
@@ -55,7 +55,7 @@ class Walk(Behaviour):
     ):
         q0 = robot.configuration("stand") if q0 is None else q0
         body = self.body = HumanoidTasks(robot, q0)
-        soles = {side: robot.frame_placement(SOLES[side]).translation for side in SIDES}
+        soles = {side: robot.frame_placement(robot.frames.soles[side].frame).translation for side in SIDES}
         middle = (soles["left"] + soles["right"]) / 2
         half_width = float(np.linalg.norm(soles["left"] - soles["right"])) / 2
         self.com_start = float(robot.com[2])

@@ -39,6 +39,8 @@ from robots import Robot, checked_vector
 from wbc.sim import conversions
 from wbc.sim.scenes import Scene, SceneObject
 
+PENETRATION_CHECK = 1e-3
+"""Depth (m) from which a contact of the initial state counts as a penetration (start-up check)."""
 IMPEDANCE = 0.01
 """The constant solver impedance d of compliant contacts (see the module docstring)."""
 
@@ -314,6 +316,16 @@ class Simulation:
                     )
                 )
         return points
+
+    def penetrations(self, depth: float = PENETRATION_CHECK) -> list[str]:
+        """The contacts of the present state deeper than ``depth`` m, each as "body–other: d mm"
+        (robot with robot or with the scene): the start-up check of a configuration that was
+        solved without the collision geometry (an empty list when it is clear)."""
+        deepest: dict[tuple[str, str], float] = {}
+        for p in self.contacts():
+            pair = tuple(sorted((p.body, p.other)))
+            deepest[pair] = max(deepest.get(pair, 0.0), p.penetration)
+        return [f"{a}–{b}: {1e3 * d:.1f} mm" for (a, b), d in deepest.items() if d > depth]
 
     def body_wrench(self, body: str, point: np.ndarray | None = None) -> np.ndarray:
         """Total contact wrench on ``body`` (6,): world force (N), torque about ``point`` (N·m).

@@ -46,3 +46,24 @@ def test_a_live_run_starts_when_a_browser_opens_it(robot, browser, tmp_path):
             process.kill()
     assert messages[1] == "live view: a browser is connected; the run starts"
     assert messages[2].startswith("stand: t =  1.0 s")
+
+
+def test_the_startup_checks_name_penetrations_and_a_surface_the_foot_has_not(robot):
+    from wbc.behaviours.behaviour import Behaviour, Phase
+    from wbc.behaviours.body import HumanoidTasks
+    from wbc.behaviours.runner import startup_checks
+    from wbc.sim import Simulation, scene
+
+    q0 = robot.configuration("stand")
+    body = HumanoidTasks(robot, q0)
+    both = tuple(c.name for c in body.contacts.values())
+    fine = Behaviour(robot, q0, list(body.contacts.values()), [[body.com]], [Phase("stand", 1.0, both)], surfaces=body.surfaces)
+    assert startup_checks(fine, Simulation(robot, scene("ground"), q0=q0)) == []
+    sunk = q0.copy()
+    sunk[2] -= 0.02
+    said = startup_checks(fine, Simulation(robot, scene("ground"), q0=sunk))
+    assert said and all(s.startswith("initial state: penetration ") for s in said) and any("19." in s or "20." in s for s in said)
+    wide = Behaviour(robot, q0, list(body.contacts.values()), [[body.com]], [Phase("stand", 1.0, both)],
+                     surfaces={name: (0.30, 0.11) for name in both})
+    said = startup_checks(wide, Simulation(robot, scene("ground"), q0=q0))
+    assert len(said) == 2 and "declared surface 0.300 × 0.110 m, but its collision geometry stands on 0.250 × 0.110 m" in said[0]
