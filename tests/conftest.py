@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 from collections.abc import Callable
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,8 @@ ROBOT_VARIANTS = [
     ("puma560", "twobar"),
     ("mobile_puma560", "probe"),
 ]
+if any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions()):
+    ROBOT_VARIANTS += [("talos", None), ("talos_full", None)]  # from their URDFs (robots.urdf)
 """Every description and tool combination; a test asking for ``robot_variant`` runs on each."""
 
 _cache: dict[tuple[str, str | None], robots.Robot] = {}
