@@ -128,7 +128,17 @@ def _named_poses(robot_poses: dict[str, np.ndarray], frames: HumanoidFrames | No
     return solvers
 
 
-def _from_urdf_file(urdf, srdf, frames, floating, passive, package_dirs, self_collision, name) -> Robot:
+def _from_urdf_file(
+    urdf: Path,
+    srdf: Path | None,
+    frames: HumanoidFrames | None,
+    floating: bool | None,
+    passive: Sequence[str],
+    package_dirs: Sequence[str | os.PathLike[str]],
+    self_collision: bool | None,
+    name: str,
+) -> Robot:
+    """The robot of a URDF (see :func:`load` and :mod:`robots.urdf`)."""
     from robots.urdf import convert
 
     model = convert(urdf, srdf, floating=floating, passive=passive, package_dirs=package_dirs, self_collision=self_collision, frames=frames)

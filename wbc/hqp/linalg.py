@@ -3,6 +3,8 @@ that the two back-ends' agreement in ``wbc compare`` is a real check)."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.linalg import lapack
 
@@ -41,10 +43,10 @@ def _rank_revealing(M: np.ndarray, r: np.ndarray, tol: float) -> tuple[np.ndarra
     Q, _, _ = lapack.dorgqr(full, tau)
     if rank == 0:
         return np.zeros(n), Q
-    R = np.triu(qr[:rank, :])  # (ρ, m): columns in pivot order
-    if rank == m:  # full row rank: Rᵀ is square and triangular
-        y, _ = lapack.dtrtrs(R, -r[jpvt - 1], lower=0, trans=1)
+    if rank == m:  # full row rank: Rᵀ is square and triangular (LAPACK reads R's upper triangle only)
+        y, _ = lapack.dtrtrs(qr[:rank, :], -r[jpvt - 1], lower=0, trans=1)
     else:
+        R = np.triu(qr[:rank, :])  # (ρ, m): columns in pivot order
         y = least_squares(R.T, r[jpvt - 1], tol)
     return Q[:, :rank] @ y, Q[:, rank:]
 
@@ -68,12 +70,19 @@ def _full_column_rank_least_squares(M: np.ndarray, r: np.ndarray, tol: float) ->
     """argmin ‖M z + r‖ for a tall M of full column rank by economic QR; None if M is not."""
     n = M.shape[1]
     qr, tau, _, _ = lapack.dgeqrf(M)
-    R = np.triu(qr[:n, :n])
-    if np.abs(np.diag(R)).min() <= tol * max(1.0, np.abs(R).max()):
+    R = qr[:n, :n]  # its upper triangle; below it, the reflectors (LAPACK reads the triangle only)
+    if np.abs(np.diag(R)).min() <= tol * max(1.0, np.abs(R[_upper_triangle(n)]).max()):
         return None
     Qt_r, _, _ = lapack.dormqr("L", "T", qr, tau, r.reshape(-1, 1).copy(), max(1, n))
     y, _ = lapack.dtrtrs(R, Qt_r[:n, 0], lower=0)
     return -y
+
+
+@functools.cache
+def _upper_triangle(n: int) -> np.ndarray:
+    """The mask of an (n, n) matrix's upper triangle (numpy's ``triu`` costs more than these
+    small factorisations)."""
+    return np.triu(np.ones((n, n), dtype=bool))
 
 
 def _full_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
