@@ -39,7 +39,8 @@ class Stance:
 
 @dataclass(frozen=True)
 class Ladder:
-    """A vertical ladder: round rungs along y at x = ``distance`` m from the sole centres."""
+    """A ladder of round rungs along y, standing on the ground at x = ``distance`` m from the sole
+    centres and leaning away from the robot at ``incline`` degrees from the ground (90: vertical)."""
 
     distance: float = 0.35
     first_rung: float = 0.28
@@ -49,11 +50,39 @@ class Ladder:
     width: float = 0.5
     grasp_height: float = 1.35
     hand_spacing: float = 0.36
+    incline: float = 90.0
+
+    def __post_init__(self) -> None:
+        if not 45.0 <= self.incline <= 90.0:
+            raise ValueError(f"ladder incline must be 45–90° from the ground, got {self.incline}")
 
     @property
     def rung_heights(self) -> list[float]:
         """Heights of the rung axes, m, lowest first."""
         return [self.first_rung + i * self.rung_spacing for i in range(self.n_rungs)]
+
+    def x_at(self, z: float) -> float:
+        """x (m) of the ladder's axis line at height ``z`` m."""
+        return self.distance + z / np.tan(np.radians(self.incline)) if self.incline < 90.0 else self.distance
+
+    def rung(self, i: int) -> np.ndarray:
+        """The axis point (x, 0, z) of rung ``i`` (0: the lowest), m."""
+        if not 0 <= i < self.n_rungs:
+            raise ValueError(f"rung {i} is not on the ladder (rungs 0–{self.n_rungs - 1})")
+        z = self.rung_heights[i]
+        return np.array([self.x_at(z), 0.0, z])
+
+    @property
+    def normal(self) -> np.ndarray:
+        """The unit normal of the ladder's plane, towards the robot (−x for a vertical ladder)."""
+        a = np.radians(self.incline)
+        return np.array([-np.sin(a), 0.0, np.cos(a)])
+
+    @property
+    def up(self) -> np.ndarray:
+        """The unit vector up the ladder, along its rails."""
+        a = np.radians(self.incline)
+        return np.array([np.cos(a), 0.0, np.sin(a)])
 
     @property
     def grasp_rung(self) -> float:
@@ -81,6 +110,11 @@ class Surface:
 
 HUMANOID_STANCE = Stance()
 LADDER = Ladder()
+CLIMBING_LADDER = Ladder(distance=0.25, n_rungs=10, hand_spacing=0.40, incline=55.0)
+"""The ladder the climbing stances are solved for (``wbc.behaviours.climb_stances``; scene
+"climb"), leaning at 55° like a step ladder: on the vertical ladder, or at 65–75°, the stances
+with one foot a rung up are out of the legs' reach or put a thigh or shin 2–5 cm into the rungs
+above (measured with placo's IK and MuJoCo's contacts)."""
 WINDOW = Window()
 PUMA_SURFACE = Surface()
 
@@ -173,22 +207,29 @@ class _IK:
         task.set_joints(dict(zip(self.robot.actuated_joints, q0.tolist())) | (preferred or {}))
         task.configure("posture", "soft", weight)
 
+    def behind(self, name: str, x: float, weight: float = 1.0) -> None:
+        """Pull frame ``name``'s origin towards x = ``x`` m (soft, along x only)."""
+        self.robot.frame_id(name)
+        task = self.solver.add_position_task(name, np.array([x, 0.0, 0.0]))
+        task.mask.set_axises("x")
+        task.configure(name + "_behind", "soft", weight)
+
     def upright(self, frame: str, weight: float = 1e-2) -> None:
         """Keep ``frame`` level with the world (soft)."""
         self.robot.frame_id(frame)
         self.solver.add_orientation_task(frame, np.eye(3)).configure(frame + "_upright", "soft", weight)
 
-    def solve(self, name: str, iterations: int = 200) -> np.ndarray:
-        """Iterate to the fixed point; raise if a placement is not met to ``TOLERANCE``."""
+    def solve(self, name: str, iterations: int = 200, tolerance: float = TOLERANCE) -> np.ndarray:
+        """Iterate to the fixed point; raise if a placement is not met to ``tolerance`` (m or rad)."""
         for _ in range(iterations):
             self.solver.solve(True)
             self.wrapper.update_kinematics()
         errors = {task.name: float(task.error_norm()) for task in self.placements}
         worst = max(errors, key=errors.get)
-        if errors[worst] > TOLERANCE:
+        if errors[worst] > tolerance:
             raise RuntimeError(
                 f"configuration {name!r} of {self.robot.name!r} not reachable: "
-                f"task {worst!r} error {errors[worst]:.2e} > {TOLERANCE:.0e}"
+                f"task {worst!r} error {errors[worst]:.2e} > {tolerance:.0e}"
             )
         q = np.array(self.wrapper.state.q[self.offset :])
         if self.robot.floating:

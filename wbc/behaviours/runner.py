@@ -165,18 +165,19 @@ def run(
 
 
 SURFACE_MISMATCH = 5e-3
-"""A plane contact's declared surface and its body's collision footprint may differ by this, m."""
+"""A plane contact's declared surface may exceed its body's collision footprint by this, m."""
 
 
 def startup_checks(behaviour: Behaviour, sim: Simulation) -> list[str]:
     """What is wrong with the initial state before the first tick, as warnings: bodies that
     penetrate each other or the scene (``Simulation.penetrations``), and plane contacts whose
-    declared surface (``Behaviour.surface``) differs from the footprint of the body's collision
-    geometry by more than ``SURFACE_MISMATCH`` (the controller would hold a CoP the foot has not)."""
+    declared surface (``Behaviour.surface``) exceeds the footprint of the body's collision
+    geometry by more than ``SURFACE_MISMATCH`` (the controller would hold a CoP the foot has not;
+    a smaller surface, a sole on a rung, is the controller being careful)."""
     said = [f"initial state: penetration {p}" for p in sim.penetrations()]
     model, data = sim.model, sim.data
     for name, contact in behaviour.contacts.items():
-        if contact.kind != "plane":
+        if contact.kind != "plane" or contact.grasp:
             continue
         site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, contact.frame)
         body = int(model.site_bodyid[site]) if site >= 0 else mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, contact.frame)
@@ -186,7 +187,7 @@ def startup_checks(behaviour: Behaviour, sim: Simulation) -> list[str]:
             said.append(f"contact {name!r}: {error}")
             continue
         footprint, declared = high[:2] - low[:2], np.asarray(behaviour.surface(name))
-        if np.abs(footprint - declared).max() > SURFACE_MISMATCH:
+        if np.max(declared - footprint) > SURFACE_MISMATCH:
             said.append(
                 f"contact {name!r}: declared surface {declared[0]:.3f} × {declared[1]:.3f} m, but its collision "
                 f"geometry stands on {footprint[0]:.3f} × {footprint[1]:.3f} m"
@@ -319,7 +320,7 @@ class Metrics:
         for c in self.behaviour.contacts.values():
             body = self.contact_bodies[c.name]
             mine = [p for p in self._points if p.body == body]
-            if not mine:
+            if not mine or c.grasp:  # a grasp holds in every direction: no cone, no CoP
                 continue
             force = sum(p.force_world for p in mine)
             placement = self.robot.frame_placement(c.frame)

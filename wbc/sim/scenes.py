@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robots.configurations import LADDER, WINDOW, Ladder, Window
+from robots.configurations import CLIMBING_LADDER, LADDER, WINDOW, Ladder, Window
 
 SPONGE_STIFFNESS = 300.0
 """N/m."""
@@ -125,7 +125,8 @@ def vertical_board(x: float, y_center: float, z_range: tuple[float, float], stif
 
 
 def ladder(spec: Ladder = LADDER) -> tuple[SceneObject, ...]:
-    """A vertical ladder in front of the robot: rungs along y at ``x = spec.distance`` (m), rails beside.
+    """A ladder in front of the robot: rungs along y from ``x = spec.distance`` (m) at the ground,
+    leaning away at ``spec.incline``, rails beside.
 
     Rungs are cylinders of radius ``spec.rung_radius`` (graspable by a hand), ``spec.rung_spacing``
     apart (a human ladder's 0.25–0.30 m), the lowest at ``spec.first_rung``; the humanoid's
@@ -134,18 +135,17 @@ def ladder(spec: Ladder = LADDER) -> tuple[SceneObject, ...]:
     if not 0.2 <= spec.rung_spacing <= 0.35:
         raise ValueError(f"rung_spacing should be a human ladder's 0.20–0.35 m, got {spec.rung_spacing}")
     along_y = (np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0)
-    top = spec.rung_heights[-1] + 0.2
     rungs = tuple(
-        SceneObject(
-            f"rung{i}", "cylinder", (spec.rung_radius, spec.width / 2), (spec.distance, 0.0, z),
-            along_y, rgba=(0.75, 0.75, 0.78, 1),
-        )
-        for i, z in enumerate(spec.rung_heights)
+        SceneObject(f"rung{i}", "cylinder", (spec.rung_radius, spec.width / 2), tuple(spec.rung(i)), along_y, rgba=(0.75, 0.75, 0.78, 1))
+        for i in range(spec.n_rungs)
     )
+    length = (spec.rung_heights[-1] + 0.2) / np.sin(np.radians(spec.incline))
+    lean = np.radians(90.0 - spec.incline) / 2  # half the rails' tilt from the vertical, about y
+    middle = np.array([spec.distance, 0.0, 0.0]) + spec.up * length / 2
     rails = tuple(
         SceneObject(
-            f"rail_{side}", "box", (0.02, 0.02, top / 2), (spec.distance, sign * (spec.width / 2 + 0.02), top / 2),
-            rgba=(0.6, 0.6, 0.65, 1),
+            f"rail_{side}", "box", (0.02, 0.02, length / 2), (middle[0], sign * (spec.width / 2 + 0.02), middle[2]),
+            (np.cos(lean), 0.0, np.sin(lean), 0.0), rgba=(0.6, 0.6, 0.65, 1),
         )
         for side, sign in (("left", 1), ("right", -1))
     )
@@ -165,6 +165,7 @@ def window(spec: Window = WINDOW, length: float = 4.0, stiffness: float | None =
 SCENES = {
     "ground": lambda: (ground(),),
     "ladder": lambda: (ground(), *ladder()),
+    "climb": lambda: (ground(), *ladder(CLIMBING_LADDER)),
     "window": lambda: (ground(), window()),
 }
 """Named humanoid scenes; PUMA scenes depend on where the tool is and are built by the experiments."""

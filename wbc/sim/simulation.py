@@ -30,6 +30,7 @@ force experiments count this step in the loop's dead-time.
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -39,6 +40,9 @@ from robots import Robot, checked_vector
 from wbc.sim import conversions
 from wbc.sim.scenes import Scene, SceneObject
 
+GRASP_SOLREF = (0.005, 1.0)
+"""Time constant (s) and damping ratio of a closed grasp (MuJoCo's default, 0.02 s, is 16 times
+softer)."""
 PENETRATION_CHECK = 1e-3
 """Depth (m) from which a contact of the initial state counts as a penetration (start-up check)."""
 IMPEDANCE = 0.01
@@ -95,6 +99,11 @@ class Simulation:
     floor does not (measured, 10 s of quiet standing under the HQP: the soles crept 3.1 mm and the
     posture 0.036 rad without it, 0.1 mm and 0.0035 rad with 10 iterations; a step costs ~2.5×).
     It also redistributes the forces of compliant contacts, so the force experiments keep it off.
+
+    ``grasps`` names robot sites that can grasp the scene (a hand closing on a rung): each gets a
+    ball joint (MuJoCo's ``connect``) to a mocap body of the world, off until :meth:`grasp`
+    closes it where the site then is. It holds the site's position, not its orientation: a hand
+    on a rung turns about its grip, as the point grasp of ``tasks.contact`` assumes.
     """
 
     def __init__(
@@ -111,6 +120,7 @@ class Simulation:
         q0: np.ndarray | None = None,
         v0: np.ndarray | None = None,
         noslip_iterations: int = 0,
+        grasps: Sequence[str] = (),
     ):
         if not (np.isfinite(timestep) and timestep > 0):
             raise ValueError(f"timestep must be a positive number of seconds, got {timestep}")
@@ -125,6 +135,7 @@ class Simulation:
             raise ValueError(f"noslip_iterations must be an integer ≥ 0, got {noslip_iterations!r}")
         self.noslip_iterations = noslip_iterations
         self.sensor_noise = sensor_noise or SensorNoise()
+        self.grasps = tuple(grasps)
         self._rng = np.random.default_rng(seed)
         self.model = self._build_model()
         self.data = mujoco.MjData(self.model)
@@ -170,6 +181,16 @@ class Simulation:
                         solimp=[IMPEDANCE, IMPEDANCE, 0.001, 0.5, 2.0],
                     )
                     self._compliant.append((obj, obj.name, robot_geom.name))
+        sites = {site.name for site in spec.sites}
+        for name in self.grasps:
+            if name not in sites:
+                raise ValueError(f"grasps: {name!r} is not a site of {self.robot.name!r}; sites: {sorted(sites)}")
+            holder = spec.worldbody.add_body(name=f"grasp:{name}", mocap=True)
+            holder.add_site(name=f"grasp:{name}")
+            spec.add_equality(
+                name=f"grasp:{name}", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                name1=name, name2=f"grasp:{name}", active=False, solref=list(GRASP_SOLREF),
+            )
         model = spec.compile()
         self._set_compliant_solref(model)
         return model
@@ -316,6 +337,35 @@ class Simulation:
                     )
                 )
         return points
+
+    def _grasp(self, site: str) -> int:
+        """The equality of ``site``'s grasp; a site that cannot grasp is a ``ValueError``."""
+        if site not in self.grasps:
+            raise ValueError(f"{site!r} cannot grasp; the simulation's grasps are {list(self.grasps)}")
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_EQUALITY, f"grasp:{site}")
+
+    def grasp(self, site: str, hold: bool) -> None:
+        """Close (``hold``) the grasp of ``site`` where the site is now, or open it."""
+        eq = self._grasp(site)
+        if hold:
+            i = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, site)
+            mocap = self.model.body_mocapid[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"grasp:{site}")]
+            self.data.mocap_pos[mocap] = self.data.site_xpos[i]
+            mujoco.mju_mat2Quat(self.data.mocap_quat[mocap], self.data.site_xmat[i])
+        self.data.eq_active[eq] = hold
+
+    def holding(self, site: str) -> bool:
+        """Whether the grasp of ``site`` is closed."""
+        return bool(self.data.eq_active[self._grasp(site)])
+
+    def grasp_force(self, site: str) -> np.ndarray:
+        """The force (3,) the closed grasp of ``site`` exerts on the robot, world frame (N; zeros
+        when open), from the ball joint's constraint forces."""
+        if not self.holding(site):
+            return np.zeros(3)
+        eq = self._grasp(site)
+        rows = np.flatnonzero((self.data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (self.data.efc_id == eq))
+        return self.data.efc_force[rows].copy() if rows.size == 3 else np.zeros(3)
 
     def penetrations(self, depth: float = PENETRATION_CHECK) -> list[str]:
         """The contacts of the present state deeper than ``depth`` m, each as "body–other: d mm"

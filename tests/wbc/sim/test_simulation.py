@@ -211,3 +211,49 @@ def test_only_torque_motors_drive_the_joints(actuator, message):
     with pytest.raises(ValueError, match=message):
         Simulation(robot)
     assert Simulation(Robot("motor_arm", SERVO_ARM.format(actuator='<motor joint="hinge"/>'))).robot.k == 1
+
+
+def test_a_closed_grasp_holds_the_hand_where_it_closed_and_lets_it_go_when_opened(load_robot):
+    robot = load_robot("humanoid", None)
+    q = robot.configuration("stand")
+    q[2] += 0.5  # in the air, nothing to stand on
+    sim = Simulation(robot, (), q0=q, grasps=("l_hand", "r_hand"))
+    assert not sim.holding("l_hand")
+    for hand in sim.grasps:
+        sim.grasp(hand, True)
+    site = sim.model.site("l_hand").id
+    start = sim.data.site_xpos[site].copy()
+    for _ in range(500):
+        sim.step(np.zeros(robot.k))
+    assert np.linalg.norm(sim.data.site_xpos[site] - start) < 2e-3  # hanging by the hands
+    lift = sim.grasp_force("l_hand")[2] + sim.grasp_force("r_hand")[2]
+    assert lift > 0.3 * robot.mass * 9.81  # the grips carry the body (it swings about them)
+    sim.grasp("l_hand", False)
+    sim.grasp("r_hand", False)
+    assert not sim.holding("l_hand") and not sim.grasp_force("l_hand").any()
+    for _ in range(200):
+        sim.step(np.zeros(robot.k))
+    assert sim.data.site_xpos[site][2] < start[2] - 0.1  # let go: it falls
+    with pytest.raises(ValueError, match=r"'pelvis' cannot grasp; the simulation's grasps are \['l_hand', 'r_hand'\]"):
+        sim.grasp("pelvis", True)
+    with pytest.raises(ValueError, match=r"grasps: 'palm' is not a site of 'humanoid'"):
+        Simulation(robot, (), grasps=("palm",))
+
+
+def test_an_inclined_ladders_rungs_and_rails_lean_away_at_its_incline():
+    from robots.configurations import CLIMBING_LADDER, Ladder
+
+    objects = {o.name: o for o in scene("climb")}
+    for i in (0, 9):
+        rung = np.array(objects[f"rung{i}"].pos)
+        np.testing.assert_allclose(rung, CLIMBING_LADDER.rung(i))
+        assert rung[0] == pytest.approx(0.25 + rung[2] / np.tan(np.radians(55.0)))
+    rail = objects["rail_left"]
+    tilt = 2 * np.degrees(np.arctan2(rail.quat[2], rail.quat[0]))
+    assert tilt == pytest.approx(35.0)  # 90° − 55°, about y, the top towards +x
+    np.testing.assert_allclose(CLIMBING_LADDER.normal @ CLIMBING_LADDER.up, 0.0, atol=1e-15)
+    assert {o.name: o.pos for o in scene("ladder")}["rung0"] == (0.35, 0.0, 0.28)  # the vertical one as before
+    with pytest.raises(ValueError, match="ladder incline must be 45–90° from the ground, got 30"):
+        Ladder(incline=30)
+    with pytest.raises(ValueError, match=r"rung 10 is not on the ladder \(rungs 0–9\)"):
+        CLIMBING_LADDER.rung(10)

@@ -1,0 +1,159 @@
+"""The humanoid's stances on the climbing ladder, clear of the rungs and of itself.
+
+A stance puts each sole flat on a rung's top and each palm on a rung, facing it (the hand's
+x axis along the rung, as the hand grasps it, ``robots/descriptions/humanoid.xml``). It is solved
+in two passes: placo's IK (the placements, each knee pulled ``KNEE_CLEARANCE`` behind the
+ladder, pelvis and torso upright), then a least-squares repair in MuJoCo's geometry
+(``scipy.optimize.least_squares`` within the joint limits): the same placements, plus every
+pair of collision geoms — a robot geom and a rung it does not stand or hold on, or two robot
+bodies that are not parent and child — kept ``CLEARANCE`` apart, by MuJoCo's own distances
+(``mj_geomDistance``). The IK alone left a raised shin or thigh 2–5 cm inside the rung above.
+
+These are the stances of the climbing behaviour of Ch. 5.4.4, which is not built yet: moving
+between them in MuJoCo, the shoulders reach their 100 N·m limits as soon as a foot leaves its
+rung (the issue's note has the measurements).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import least_squares
+
+from robots import Robot
+from robots.configurations import ARMS_FORWARD, CLIMBING_LADDER, HUMANOID_CROUCH, HUMANOID_STANCE, Ladder, _IK
+from wbc.sim import Simulation, conversions
+from wbc.sim.scenes import ground, ladder as ladder_objects
+
+KNEE_CLEARANCE = 0.14
+"""How far (m) the IK pass pulls each knee behind the ladder's line at the knee's height (the
+shin capsule's radius is 0.05 m)."""
+KNEE_HEIGHT = 0.45
+"""Height (m) of a knee above its sole where that clearance is taken."""
+CLEARANCE = 0.015
+"""Distance (m) the repair keeps between geoms that must not touch."""
+PLACEMENT_TOLERANCE = 5e-3
+"""Largest distance (m) of a sole or palm from its place that a stance may have."""
+WEIGHTS = {"position": 100.0, "orientation": 30.0, "palm": 3.0, "posture": 0.03, "clearance": 100.0}
+"""Weights of the repair's residuals (per m, rad or unit vector)."""
+LIMIT_MARGIN = 0.15
+"""The repair keeps every joint this far (rad) inside its limits (at 0.02 the stances had straight
+elbows and the knee and ankle limits bound as soon as a foot moved)."""
+
+
+@dataclass(frozen=True)
+class Stance:
+    """Rungs (indices) of the left and right soles and palms."""
+
+    feet: tuple[int, int]
+    hands: tuple[int, int]
+
+    def shifted(self, rungs: int) -> Stance:
+        """The same stance ``rungs`` higher."""
+        return Stance(tuple(i + rungs for i in self.feet), tuple(i + rungs for i in self.hands))
+
+
+def places(stance: Stance, ladder: Ladder = CLIMBING_LADDER) -> dict[str, np.ndarray]:
+    """Where each sole frame and palm site goes (frame name → position, m)."""
+    out = {}
+    for side, sign, rung in (("l", 1.0, stance.feet[0]), ("r", -1.0, stance.feet[1])):
+        out[f"{side}_sole"] = ladder.rung(rung) + [0.0, sign * HUMANOID_STANCE.half_width, ladder.rung_radius]
+    for side, sign, rung in (("l", 1.0, stance.hands[0]), ("r", -1.0, stance.hands[1])):
+        out[f"{side}_hand"] = ladder.rung(rung) + ladder.rung_radius * ladder.normal + [0.0, sign * ladder.hand_spacing / 2, 0.0]
+    return out
+
+
+class StanceSolver:
+    """Solves :class:`Stance` s of the humanoid ``robot`` on ``ladder`` (see the module)."""
+
+    def __init__(self, robot: Robot, ladder: Ladder = CLIMBING_LADDER):
+        self.robot, self.ladder = robot, ladder
+        self.sim = Simulation(robot, (ground(), *ladder_objects(ladder)))
+        m = self.sim.model
+        self.rungs = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"rung{i}") for i in range(ladder.n_rungs)]
+        self.robot_geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != 0 and m.geom_contype[g]]
+        body = m.geom_bodyid
+        excluded = {frozenset((int(s) >> 16, int(s) & 0xFFFF)) for s in m.exclude_signature}
+        self.self_pairs = [
+            (a, b)
+            for i, a in enumerate(self.robot_geoms)
+            for b in self.robot_geoms[i + 1 :]
+            if body[a] != body[b] and m.body_parentid[body[a]] != body[b] and m.body_parentid[body[b]] != body[a]
+            and frozenset((int(body[a]), int(body[b]))) not in excluded
+        ]
+        self._limb_geoms = {
+            limb: {g for g in self.robot_geoms if m.geom_bodyid[g] == m.body(limb).id} for limb in ("l_foot", "r_foot", "l_hand", "r_hand")
+        }
+
+    def solve(self, stance: Stance, seed: np.ndarray | None = None) -> np.ndarray:
+        """q (nq,) of ``stance``; ``RuntimeError`` naming the placement or the geoms it cannot meet."""
+        target = places(stance, self.ladder)
+        q0 = self._ik(stance, target) if seed is None else seed
+        resting: dict[int, set[int]] = {}
+        for limb, rung in zip(("l_foot", "r_foot", "l_hand", "r_hand"), (*stance.feet, *stance.hands)):
+            resting.setdefault(self.rungs[rung], set()).update(self._limb_geoms[limb])
+        k = self.robot.k
+        low, high = self.robot.limits.q_min + LIMIT_MARGIN, self.robot.limits.q_max - LIMIT_MARGIN
+        q0 = q0.copy()
+        q0[self.robot.nq - k :] = joints = np.clip(q0[self.robot.nq - k :], low, high)
+        lower = np.full(self.robot.nv, -np.inf)
+        upper = np.full(self.robot.nv, np.inf)
+        lower[-k:], upper[-k:] = low - joints - 1e-12, high - joints + 1e-12
+        fit = least_squares(self._residuals, np.zeros(self.robot.nv), args=(q0, target, resting), bounds=(lower, upper), max_nfev=3000)
+        q = pin.integrate(self.robot.model, q0, fit.x)
+        self._check(stance, q, target, resting)
+        return q
+
+    def _ik(self, stance: Stance, target: dict[str, np.ndarray]) -> np.ndarray:
+        ik = _IK(self.robot, seed=HUMANOID_CROUCH | ARMS_FORWARD)
+        for side, rung in (("l", stance.feet[0]), ("r", stance.feet[1])):
+            ik.frame(f"{side}_sole", target[f"{side}_sole"])
+            ik.behind(f"{side}_shin", self.ladder.x_at(self.ladder.rung(rung)[2] + KNEE_HEIGHT) - KNEE_CLEARANCE)
+        for side in "lr":
+            ik.point(f"{side}_hand", target[f"{side}_hand"])
+            ik.align(f"{side}_hand", np.array([0.0, 0.0, 1.0]), -self.ladder.normal, weight=0.01)
+        ik.upright("pelvis", 1e-3)
+        ik.upright("torso", 1e-3)
+        ik.posture()
+        return ik.solve(f"climbing {stance}", tolerance=np.inf)
+
+    def _residuals(self, dq: np.ndarray, q0: np.ndarray, target: dict[str, np.ndarray], resting: dict[int, set[int]]) -> np.ndarray:
+        robot, w = self.robot, WEIGHTS
+        q = pin.integrate(robot.model, q0, dq)
+        pin.framesForwardKinematics(robot.model, robot.data, q)
+        out = []
+        for frame, position in target.items():
+            placement = robot.data.oMf[robot.frame_id(frame)]
+            out.append(w["position"] * (placement.translation - position))
+            if frame.endswith("sole"):
+                out.append(w["orientation"] * pin.log3(placement.rotation))
+            else:
+                out.append(w["palm"] * (placement.rotation[:, 2] + self.ladder.normal))
+                out.append(w["palm"] * placement.rotation[[0, 2], 0])
+        out.append(w["posture"] * dq[6:])
+        out.append(w["clearance"] * self._overlaps(q, resting))
+        return np.concatenate(out)
+
+    def _overlaps(self, q: np.ndarray, resting: dict[int, set[int]]) -> np.ndarray:
+        """max(0, CLEARANCE − distance) of every pair that must stay apart at q."""
+        m, d = self.sim.model, self.sim.data
+        d.qpos[:] = conversions.qpos_from_pin(q, True)
+        mujoco.mj_kinematics(m, d)
+        pairs = [(g, rung) for rung in self.rungs for g in self.robot_geoms if g not in resting.get(rung, ())]
+        pairs += self.self_pairs
+        return np.array([max(0.0, CLEARANCE - mujoco.mj_geomDistance(m, d, a, b, CLEARANCE, None)) for a, b in pairs])
+
+    def _check(self, stance: Stance, q: np.ndarray, target: dict[str, np.ndarray], resting: dict[int, set[int]]) -> None:
+        self.robot.update(q, np.zeros(self.robot.nv))
+        misses = {f: float(np.linalg.norm(self.robot.frame_placement(f).translation - p)) for f, p in target.items()}
+        worst = max(misses, key=misses.get)
+        overlap = float(self._overlaps(q, resting).max(initial=0.0))
+        if misses[worst] > PLACEMENT_TOLERANCE or overlap > CLEARANCE:
+            raise RuntimeError(
+                f"stance {stance}: {worst} {1e3 * misses[worst]:.1f} mm from its place (allowed "
+                f"{1e3 * PLACEMENT_TOLERANCE:.0f}), geoms {1e3 * overlap:.1f} mm inside each other"
+            )
+
