@@ -1,17 +1,19 @@
 """Robots: the :class:`Robot` model (a Pinocchio wrapper) and the robot descriptions.
 
-``robots.load(name)`` builds a robot from its MJCF description::
+``robots.load`` builds a robot from a built-in description, a URDF (with its SRDF), an MJCF file
+or an ``example-robot-data`` name::
 
     >>> import robots
     >>> humanoid = robots.load("humanoid")
     >>> puma = robots.load("puma560", tool="twobar")
+    >>> talos = robots.load("talos")  # needs example-robot-data
 """
 
 from __future__ import annotations
 
 import difflib
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
 
@@ -104,7 +106,8 @@ def load(
         parts.append(Part(TOOLS[tool], "flange"))
     from robots.configurations import solvers_for
 
-    return Robot(name, compose(parts), configurations=solvers_for(name, tool), frames=HUMANOID_FRAMES if name == "humanoid" else None)
+    built_in = HUMANOID_FRAMES if name == "humanoid" else None
+    return Robot(name, compose(parts), configurations=solvers_for(name, tool), frames=frames or built_in)
 
 
 def example_robot_data() -> Path:
@@ -118,7 +121,8 @@ def example_robot_data() -> Path:
     return folder
 
 
-def _named_poses(robot_poses: dict[str, np.ndarray], frames: HumanoidFrames | None) -> dict:
+def _named_poses(robot_poses: dict[str, np.ndarray], frames: HumanoidFrames | None) -> dict[str, Callable[[Robot], np.ndarray]]:
+    """Solvers of the file's poses and, for a humanoid, of ``"stand"`` seeded by the first pose."""
     from robots.configurations import stand_on_soles
 
     solvers = {name: (lambda robot, q=q: q.copy()) for name, q in robot_poses.items()}

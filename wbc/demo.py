@@ -19,12 +19,12 @@ import numpy as np
 
 import robots
 from wbc.behaviours import Push, run
-from wbc.stacks import frames_of
-from wbc.behaviours.runner import body_of
 from wbc.behaviours.jump import Jump
+from wbc.behaviours.runner import body_of
 from wbc.behaviours.stand import Stand
 from wbc.behaviours.walk import Walk
 from wbc.behaviours.wipe import FORCE_LAWS, Wipe
+from wbc.stacks import frames_of
 
 DEMOS = ("stand", "walk", "jump", "wipe")
 DIRECTIONS = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0])}
@@ -81,7 +81,7 @@ def demo(
         raise ValueError("--force-law chooses the wiping demo's force controller: use it with 'wbc demo wipe'")
     if (robot != "humanoid" or srdf is not None) and name != "stand":
         raise ValueError(f"--robot and --srdf work with 'wbc demo stand'; {name!r} is built for the built-in humanoid")
-    model = robots.load(robot, srdf=srdf) if srdf is not None else robots.load(robot)
+    model = robots.load(robot, srdf=srdf)
     behaviour = Wipe(model, force_law=force_law) if name == "wipe" else _behaviour(name, model, duration)
     length = duration if duration is not None else behaviour.duration + (0.0 if name == "stand" else 1.0)
     if push_time is None:
