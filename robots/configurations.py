@@ -136,7 +136,7 @@ TOLERANCE = 1e-4
 """Largest hard-task error (m or rad) an accepted configuration may have."""
 
 
-class _IK:
+class InverseKinematics:
     """placo's kinematics solver on the robot's own MJCF text, in the robot's q layout.
 
     Placement tasks (frames, points, CoM) are soft tasks of weight ``PLACEMENT_WEIGHT``, far above
@@ -269,14 +269,14 @@ def _placo_xml(xml: str) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
-def _feet(ik: _IK, stance: Stance) -> None:
+def _feet(ik: InverseKinematics, stance: Stance) -> None:
     ik.frame("l_sole", np.array([0.0, stance.half_width, 0.0]))
     ik.frame("r_sole", np.array([0.0, -stance.half_width, 0.0]))
 
 
 def humanoid_stand(robot: Robot, stance: Stance = HUMANOID_STANCE) -> np.ndarray:
     """Standing: soles flat at (0, ±w, 0), CoM above the stance centre at the stance's height."""
-    ik = _IK(robot, seed=HUMANOID_CROUCH)
+    ik = InverseKinematics(robot, seed=HUMANOID_CROUCH)
     _feet(ik, stance)
     ik.com(np.array([0.0, 0.0, stance.com_height]))
     ik.upright("pelvis")
@@ -297,7 +297,7 @@ def stand_on_soles(robot: Robot, seed: np.ndarray | None = None) -> np.ndarray:
     left, right = (robot.frame_placement(robot.frames.soles[s].frame).translation for s in ("left", "right"))
     half_width = float(np.linalg.norm((left - right)[:2])) / 2
     height = float(robot.com[2] - (left[2] + right[2]) / 2)
-    ik = _IK(robot, seed=seed)
+    ik = InverseKinematics(robot, seed=seed)
     for side, sign in (("left", 1.0), ("right", -1.0)):
         ik.frame(robot.frames.soles[side].frame, np.array([0.0, sign * half_width, 0.0]))
     ik.com(np.array([0.0, 0.0, height]))
@@ -309,7 +309,7 @@ def stand_on_soles(robot: Robot, seed: np.ndarray | None = None) -> np.ndarray:
 
 def humanoid_single_support(robot: Robot, stance: Stance = HUMANOID_STANCE, lift: float = 0.05) -> np.ndarray:
     """On the left foot: the CoM above the left sole centre, the right sole ``lift`` m up, level."""
-    ik = _IK(robot, seed=HUMANOID_CROUCH)
+    ik = InverseKinematics(robot, seed=HUMANOID_CROUCH)
     ik.frame("l_sole", np.array([0.0, stance.half_width, 0.0]))
     ik.frame("r_sole", np.array([0.0, -stance.half_width, lift]))
     ik.com(np.array([0.0, stance.half_width, stance.com_height]))
@@ -321,7 +321,7 @@ def humanoid_single_support(robot: Robot, stance: Stance = HUMANOID_STANCE, lift
 
 def humanoid_ladder(robot: Robot, stance: Stance = HUMANOID_STANCE, ladder: Ladder = LADDER) -> np.ndarray:
     """Standing at the ladder, both palms on the grasp rung (palm normal facing the ladder, +x)."""
-    ik = _IK(robot, seed=HUMANOID_CROUCH | ARMS_FORWARD)
+    ik = InverseKinematics(robot, seed=HUMANOID_CROUCH | ARMS_FORWARD)
     _feet(ik, stance)
     ik.com(np.zeros(3), "xy")
     ik.upright("pelvis", 1e-3)
@@ -343,7 +343,7 @@ def humanoid_window(
     against the palm's alignment (1e-2): the arm then keeps to that branch (e.g. the elbow out,
     clear of the trunk) at the cost of a few degrees of palm tilt. Default: the arm seeded
     raised forward, preferring the neutral angles (1e-3)."""
-    ik = _IK(robot, seed=HUMANOID_CROUCH | (arm or {"r_shoulder_pitch": ARMS_FORWARD["r_shoulder_pitch"]}))
+    ik = InverseKinematics(robot, seed=HUMANOID_CROUCH | (arm or {"r_shoulder_pitch": ARMS_FORWARD["r_shoulder_pitch"]}))
     _feet(ik, stance)
     ik.com(np.zeros(3), "xy")
     ik.upright("pelvis", 1e-3)
@@ -360,7 +360,7 @@ def humanoid_window(
 
 def puma_tool_above(robot: Robot, surface: Surface = PUMA_SURFACE) -> np.ndarray:
     """The probe tip ``clearance`` above the surface point, the tool axis pointing down."""
-    ik = _IK(robot, seed=PUMA_NOMINAL)
+    ik = InverseKinematics(robot, seed=PUMA_NOMINAL)
     target = puma_surface_origin(robot) + np.array([*surface.point_xy, surface.height + surface.clearance])
     ik.point("probe_tip", target)
     ik.align("probe_tip", np.array([0, 0, 1.0]), np.array([0, 0, -1.0]))
@@ -382,7 +382,7 @@ def puma_twobar_contact(robot: Robot, surface: Surface = PUMA_SURFACE) -> np.nda
     """The two-bar tool touching the surface (Fig. 4.2): the table bar's sphere resting on it at
     ``surface.point_xy``, the tool tilted by ``TWOBAR_TILT`` in the x–z plane, the board bar
     pointing forward (world +x) to a vertical board."""
-    ik = _IK(robot, seed=PUMA_NOMINAL | {"joint6": np.pi / 2})
+    ik = InverseKinematics(robot, seed=PUMA_NOMINAL | {"joint6": np.pi / 2})
     target = puma_surface_origin(robot) + np.array([*surface.point_xy, surface.height + TWOBAR_SPHERE_RADIUS])
     tool_axis = np.array([np.sin(TWOBAR_TILT), 0.0, -np.cos(TWOBAR_TILT)])
     board_bar = np.array([np.cos(TWOBAR_TILT), 0.0, np.sin(TWOBAR_TILT)])

@@ -24,7 +24,7 @@ import pinocchio as pin
 from scipy.optimize import least_squares
 
 from robots import Robot
-from robots.configurations import ARMS_FORWARD, CLIMBING_LADDER, HUMANOID_CROUCH, HUMANOID_STANCE, Ladder, _IK
+from robots.configurations import ARMS_FORWARD, CLIMBING_LADDER, HUMANOID_CROUCH, HUMANOID_STANCE, Ladder, InverseKinematics
 from wbc.sim import Simulation, conversions
 from wbc.sim.scenes import ground, ladder as ladder_objects
 
@@ -108,7 +108,7 @@ class StanceSolver:
         return q
 
     def _ik(self, stance: Stance, target: dict[str, np.ndarray]) -> np.ndarray:
-        ik = _IK(self.robot, seed=HUMANOID_CROUCH | ARMS_FORWARD)
+        ik = InverseKinematics(self.robot, seed=HUMANOID_CROUCH | ARMS_FORWARD)
         for side, rung in (("l", stance.feet[0]), ("r", stance.feet[1])):
             ik.frame(f"{side}_sole", target[f"{side}_sole"])
             ik.behind(f"{side}_shin", self.ladder.x_at(self.ladder.rung(rung)[2] + KNEE_HEIGHT) - KNEE_CLEARANCE)
