@@ -22,7 +22,7 @@ import numpy as np
 from robots import mjcf
 from robots.descriptions import Part, compose
 from robots.humanoid import HumanoidFrames, Sole, infer_names, measure_soles
-from robots.robot import JointLimits, Robot, checked_vector
+from robots.robot import JointLimits, Robot, checked_vector, q_from_mujoco
 
 __all__ = [
     "EXAMPLE_ROBOTS", "HUMANOID_FRAMES", "HumanoidFrames", "JointLimits", "Robot", "ROBOTS", "Sole", "TOOLS",
@@ -160,6 +160,6 @@ def _from_mjcf_file(path: Path, frames: HumanoidFrames | None) -> Robot:
         names = infer_names([b.name for b in spec.bodies[1:]], [j.name for j in spec.joints])
         frames = measure_soles(spec, names) if names is not None else None
     robot = Robot(spec.modelname or path.stem, mjcf.exact_xml(spec), frames=frames)
-    poses = {key: robot.q_from_mujoco_qpos(qpos) for key, qpos in mjcf.keyframes(model).items()}
+    poses = {key: q_from_mujoco(checked_vector(f"keyframe {key!r}", qpos, robot.nq), robot.floating) for key, qpos in mjcf.keyframes(model).items()}
     robot.add_configurations(_named_poses(poses, frames))
     return robot

@@ -63,6 +63,23 @@ def checked_vector(name: str, x: np.ndarray, size: int) -> np.ndarray:
     return x
 
 
+def qpos_from_pin(q: np.ndarray, floating: bool) -> np.ndarray:
+    """MuJoCo ``qpos`` from a Pinocchio configuration of the same MJCF model (the free joint's
+    quaternion w x y z where Pinocchio's is x y z w; the joints in the same order)."""
+    qpos = np.array(q, dtype=float)
+    if floating:
+        qpos[3:7] = np.roll(q[3:7], 1)
+    return qpos
+
+
+def q_from_mujoco(qpos: np.ndarray, floating: bool) -> np.ndarray:
+    """Pinocchio configuration from a MuJoCo ``qpos``."""
+    q = np.array(qpos, dtype=float)
+    if floating:
+        q[3:7] = np.roll(qpos[3:7], -1)
+    return q
+
+
 class Robot:
     """A Pinocchio model with the thesis's per-tick rigid-body quantities.
 
@@ -176,13 +193,6 @@ class Robot:
             if len(value) != joint.nq:
                 raise ValueError(f"joint {name!r} of {self.name!r} has {joint.nq} coordinates, got {len(value)}")
             q[joint.idx_q : joint.idx_q + joint.nq] = value
-        return q
-
-    def q_from_mujoco_qpos(self, qpos: np.ndarray) -> np.ndarray:
-        """q (nq,) from MuJoCo's qpos of the same model (the free joint's quaternion w x y z)."""
-        q = checked_vector("qpos", qpos, self.nq).copy()
-        if self.floating:
-            q[3:7] = qpos[[4, 5, 6, 3]]
         return q
 
     def configuration(self, name: str) -> np.ndarray:

@@ -102,9 +102,10 @@ class StanceSolver:
         lower = np.full(self.robot.nv, -np.inf)
         upper = np.full(self.robot.nv, np.inf)
         lower[-k:], upper[-k:] = low - joints - 1e-12, high - joints + 1e-12
-        fit = least_squares(self._residuals, np.zeros(self.robot.nv), args=(q0, target, resting), bounds=(lower, upper), max_nfev=3000)
+        apart = self._apart(resting)
+        fit = least_squares(self._residuals, np.zeros(self.robot.nv), args=(q0, target, apart), bounds=(lower, upper), max_nfev=3000)
         q = pin.integrate(self.robot.model, q0, fit.x)
-        self._check(stance, q, target, resting)
+        self._check(stance, q, target, apart)
         return q
 
     def _ik(self, stance: Stance, target: dict[str, np.ndarray]) -> np.ndarray:
@@ -120,7 +121,12 @@ class StanceSolver:
         ik.posture()
         return ik.solve(f"climbing {stance}", tolerance=np.inf)
 
-    def _residuals(self, dq: np.ndarray, q0: np.ndarray, target: dict[str, np.ndarray], resting: dict[int, set[int]]) -> np.ndarray:
+    def _apart(self, resting: dict[int, set[int]]) -> list[tuple[int, int]]:
+        """The geom pairs that must stay apart: each robot geom and each rung but those ``resting``
+        on it (rung → geoms), and the self pairs."""
+        return [(g, rung) for rung in self.rungs for g in self.robot_geoms if g not in resting.get(rung, ())] + self.self_pairs
+
+    def _residuals(self, dq: np.ndarray, q0: np.ndarray, target: dict[str, np.ndarray], apart: list[tuple[int, int]]) -> np.ndarray:
         robot, w = self.robot, WEIGHTS
         q = pin.integrate(robot.model, q0, dq)
         pin.framesForwardKinematics(robot.model, robot.data, q)
@@ -134,23 +140,21 @@ class StanceSolver:
                 out.append(w["palm"] * (placement.rotation[:, 2] + self.ladder.normal))
                 out.append(w["palm"] * placement.rotation[[0, 2], 0])
         out.append(w["posture"] * dq[6:])
-        out.append(w["clearance"] * self._overlaps(q, resting))
+        out.append(w["clearance"] * self._overlaps(q, apart))
         return np.concatenate(out)
 
-    def _overlaps(self, q: np.ndarray, resting: dict[int, set[int]]) -> np.ndarray:
-        """max(0, CLEARANCE − distance) of every pair that must stay apart at q."""
+    def _overlaps(self, q: np.ndarray, apart: list[tuple[int, int]]) -> np.ndarray:
+        """max(0, CLEARANCE − distance) of each pair of ``apart`` at q."""
         m, d = self.sim.model, self.sim.data
         d.qpos[:] = conversions.qpos_from_pin(q, True)
         mujoco.mj_kinematics(m, d)
-        pairs = [(g, rung) for rung in self.rungs for g in self.robot_geoms if g not in resting.get(rung, ())]
-        pairs += self.self_pairs
-        return np.array([max(0.0, CLEARANCE - mujoco.mj_geomDistance(m, d, a, b, CLEARANCE, None)) for a, b in pairs])
+        return np.array([max(0.0, CLEARANCE - mujoco.mj_geomDistance(m, d, a, b, CLEARANCE, None)) for a, b in apart])
 
-    def _check(self, stance: Stance, q: np.ndarray, target: dict[str, np.ndarray], resting: dict[int, set[int]]) -> None:
+    def _check(self, stance: Stance, q: np.ndarray, target: dict[str, np.ndarray], apart: list[tuple[int, int]]) -> None:
         self.robot.update(q, np.zeros(self.robot.nv))
         misses = {f: float(np.linalg.norm(self.robot.frame_placement(f).translation - p)) for f, p in target.items()}
         worst = max(misses, key=misses.get)
-        overlap = float(self._overlaps(q, resting).max(initial=0.0))
+        overlap = float(self._overlaps(q, apart).max(initial=0.0))
         if misses[worst] > PLACEMENT_TOLERANCE or overlap > CLEARANCE:
             raise RuntimeError(
                 f"stance {stance}: {worst} {1e3 * misses[worst]:.1f} mm from its place (allowed "

@@ -258,12 +258,9 @@ class MultiContactConfig(ForceLoopTiming):
     environment_damping: float = 20.0
     joint_friction: bool = True
     compensate: str = "estimate"
-    backend: str = "hqp"
-    seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.backend not in ("hqp", "analytic"):
-            raise ValueError(f"backend = {self.backend!r} is invalid: use 'hqp' or 'analytic'")
+        self.check_backend()
         self.check_numbers(positive=("time_constant", "wrist_period", "joint4_period"))
 
 

@@ -77,7 +77,7 @@ from tasks.motion import FrameTask
 from tasks.noise_estimator import NoiseVarianceEstimator
 from tasks.pid_force import PIDForceController, PIDForceDesign
 from tasks.stack import Stack
-from wbc.controller import Controller
+from wbc.controller import BACKENDS, Controller
 from wbc.sim import SensorNoise, Simulation
 from wbc.sim.scenes import DELTA_STIFFNESS_RANGE, SceneObject, delta_spring, table
 
@@ -112,11 +112,14 @@ JOINT_VISCOUS_DAMPING = np.array([5.801822, 9.496869, 3.980426, 0.4116452, 0.427
 @dataclass(frozen=True)
 class ForceLoopTiming:
     """The timing of a simulated force loop on the PUMA (this module's and the experiments' of Ch. 3
-    and 4): control period ``sample_time`` h, MuJoCo ``timestep`` and command ``sim_dead_time`` [s]."""
+    and 4): control period ``sample_time`` h, MuJoCo ``timestep`` and command ``sim_dead_time`` [s];
+    and the run's controller ``backend`` and sensor-noise ``seed``."""
 
     sample_time: float = 0.002
     timestep: float = 0.001
     sim_dead_time: float = 0.005
+    backend: str = "hqp"
+    seed: int = 0
 
     @property
     def measurement_delay(self) -> float:
@@ -127,6 +130,11 @@ class ForceLoopTiming:
     def dead_time(self) -> float:
         """``T_d`` of the force path [s]: command dead time + measurement lag."""
         return self.sim_dead_time + self.measurement_delay
+
+    def check_backend(self) -> None:
+        """``backend`` one of the controller's (``wbc.controller.BACKENDS``), else ``ValueError``."""
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend = {self.backend!r} is invalid: use {' or '.join(map(repr, BACKENDS))}")
 
     def check_numbers(self, positive: tuple[str, ...] = ()) -> None:
         """Every float field finite and ≥ 0, the periods and the fields named in ``positive`` > 0;
@@ -168,14 +176,11 @@ class LoopConfig(ForceLoopTiming):
     motion_kd: float = 60.0
     noise_estimation: bool = True
     force_sensor: str = "jr3"
-    backend: str = "hqp"
-    seed: int = 0
 
     def __post_init__(self) -> None:
         if self.force_sensor not in FORCE_SENSORS:
             raise ValueError(f"force_sensor = {self.force_sensor!r} is invalid: use one of {FORCE_SENSORS}")
-        if self.backend not in ("hqp", "analytic"):
-            raise ValueError(f"backend = {self.backend!r} is invalid: use 'hqp' or 'analytic'")
+        self.check_backend()
         for name in ("sample_time", "timestep"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):

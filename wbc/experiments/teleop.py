@@ -123,8 +123,6 @@ class TeleopConfig(ForceLoopTiming):
     motion_kd: float = 60.0
     base_kp: float = 100.0
     base_kd: float = 20.0
-    seed: int = 0
-    backend: str = "hqp"
     operator: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -132,8 +130,7 @@ class TeleopConfig(ForceLoopTiming):
             raise ValueError(f"base = {self.base!r} is invalid: use 'fixed' or 'mobile'")
         if self.controller not in ("aob", "pid"):
             raise ValueError(f"controller = {self.controller!r} is invalid: use 'aob' or 'pid'")
-        if self.backend not in ("hqp", "analytic"):
-            raise ValueError(f"backend = {self.backend!r} is invalid: use 'hqp' or 'analytic'")
+        self.check_backend()
         self.check_numbers(positive=("nominal_stiffness", "position_scale", "force_scale", "force", "impact_speed", "master_rate"))
 
 

@@ -20,6 +20,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from robots.robot import q_from_mujoco, qpos_from_pin
+
+__all__ = [
+    "acceleration_from_mujoco", "base_rotation", "generalized_force_from_mujoco", "mass_matrix_from_mujoco",
+    "nonlinear_effects_from_mujoco", "q_from_mujoco", "qpos_from_pin", "qvel_from_pin", "v_from_mujoco",
+]
+"""The configuration's two conversions live with the robot model (``robots.robot``), which reads
+MuJoCo's keyframes with them; the rest are the simulation's."""
+
 
 def _rotation_from_xyzw(quat: np.ndarray) -> np.ndarray:
     x, y, z, w = quat / np.linalg.norm(quat)
@@ -30,22 +39,6 @@ def _rotation_from_xyzw(quat: np.ndarray) -> np.ndarray:
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )
-
-
-def qpos_from_pin(q: np.ndarray, floating: bool) -> np.ndarray:
-    """MuJoCo ``qpos`` from a Pinocchio configuration."""
-    qpos = np.array(q, dtype=float)
-    if floating:
-        qpos[3:7] = np.roll(q[3:7], 1)
-    return qpos
-
-
-def q_from_mujoco(qpos: np.ndarray, floating: bool) -> np.ndarray:
-    """Pinocchio configuration from a MuJoCo ``qpos``."""
-    q = np.array(qpos, dtype=float)
-    if floating:
-        q[3:7] = np.roll(qpos[3:7], -1)
-    return q
 
 
 def base_rotation(q: np.ndarray) -> np.ndarray:

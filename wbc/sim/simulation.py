@@ -361,9 +361,9 @@ class Simulation:
     def grasp_force(self, site: str) -> np.ndarray:
         """The force (3,) the closed grasp of ``site`` exerts on the robot, world frame (N; zeros
         when open), from the ball joint's constraint forces."""
-        if not self.holding(site):
-            return np.zeros(3)
         eq = self._grasp(site)
+        if not self.data.eq_active[eq]:
+            return np.zeros(3)
         rows = np.flatnonzero((self.data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (self.data.efc_id == eq))
         return self.data.efc_force[rows].copy() if rows.size == 3 else np.zeros(3)
 
