@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 import placo
 
+from robots.humanoid import SIDES
 from robots.robot import checked_vector
 
 if TYPE_CHECKING:
@@ -294,7 +295,7 @@ def stand_on_soles(robot: Robot, seed: np.ndarray | None = None) -> np.ndarray:
         raise ValueError(f"robot {robot.name!r} has no HumanoidFrames: cannot tell its soles to stand on")
     seed = robot.neutral() if seed is None else checked_vector("seed", seed, robot.nq)
     robot.update(seed, np.zeros(robot.nv))
-    left, right = (robot.frame_placement(robot.frames.soles[s].frame).translation for s in ("left", "right"))
+    left, right = (robot.frame_placement(robot.frames.soles[s].frame).translation for s in SIDES)
     half_width = float(np.linalg.norm((left - right)[:2])) / 2
     height = float(robot.com[2] - (left[2] + right[2]) / 2)
     ik = InverseKinematics(robot, seed=seed)

@@ -20,7 +20,9 @@ ROBOT_VARIANTS = [
     ("puma560", "twobar"),
     ("mobile_puma560", "probe"),
 ]
-if any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions()):
+EXAMPLE_ROBOT_DATA = any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions())
+"""Whether the robots of example-robot-data (Talos) can be loaded here."""
+if EXAMPLE_ROBOT_DATA:
     ROBOT_VARIANTS += [("talos", None), ("talos_full", None)]  # from their URDFs (robots.urdf)
 """Every description and tool combination; a test asking for ``robot_variant`` runs on each."""
 
@@ -32,6 +34,16 @@ def _load(name: str, tool: str | None = "probe") -> robots.Robot:
     if key not in _cache:
         _cache[key] = robots.load(name, tool=tool)
     return _cache[key]
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Skip the tests marked ``example_robot_data`` where that package is not installed."""
+    if EXAMPLE_ROBOT_DATA:
+        return
+    skip = pytest.mark.skip(reason="example-robot-data is not installed")
+    for item in items:
+        if item.get_closest_marker("example_robot_data"):
+            item.add_marker(skip)
 
 
 def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:

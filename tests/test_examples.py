@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import subprocess
 import sys
-from importlib import metadata
 from pathlib import Path
 
 import pytest
@@ -46,10 +45,7 @@ def test_a_behaviour_written_in_a_page_squats_and_waves():
     assert float(out.split("CoM tracking RMS")[1].split("mm")[0]) < 20.0
 
 
-@pytest.mark.skipif(
-    not any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions()),
-    reason="example-robot-data is not installed",
-)
+@pytest.mark.example_robot_data
 def test_talos_from_its_urdf_balances_through_the_push():
     out = _run("talos_balance.py", "2.0")
     assert "32 actuated joints" in out and "'left_sole_link_centre'" in out and "'half_sitting', 'stand'" in out

@@ -7,14 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from robots import HumanoidFrames, Robot
+from robots import HUMANOID_FRAMES, HumanoidFrames, Robot
 from tasks.contact import Contact
 from tasks.limits import TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from tasks.stack import Stack
 
-SOLE = (0.25, 0.11)
-"""The humanoid's sole, l_x × l_y in m (its foot collision box)."""
+SOLE = HUMANOID_FRAMES.soles["left"].size
+"""The built-in humanoid's sole, l_x × l_y in m (its foot collision box)."""
 
 
 SUPPORT = 0.8

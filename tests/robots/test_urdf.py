@@ -4,7 +4,6 @@ poses and rotor inertias; Talos from example-robot-data, reduced and full."""
 
 from __future__ import annotations
 
-from importlib import metadata
 
 import mujoco
 import numpy as np
@@ -138,12 +137,6 @@ def test_the_srdf_is_read(tmp_path):
     assert srdf.poses == {"home": {"root_joint": [0, 0, 1, 0, 0, 0, 1], "j": [0.5]}}
 
 
-needs_talos = pytest.mark.skipif(
-    not any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions()),
-    reason="example-robot-data is not installed",
-)
-
-
 def _talos_reference(urdf: str, locked: list[str] = ()) -> pin.Model:
     folder = robots.example_robot_data() / "talos_data"
     model = pin.buildModelFromUrdf(str(folder / "robots" / urdf), pin.JointModelFreeFlyer())
@@ -156,7 +149,7 @@ def _talos_reference(urdf: str, locked: list[str] = ()) -> pin.Model:
     return model
 
 
-@needs_talos
+@pytest.mark.example_robot_data
 def test_talos_reduced_equals_pinocchios_urdf_model_with_its_srdf():
     robot = robots.load("talos")
     reference = _talos_reference("talos_reduced.urdf")
@@ -178,7 +171,7 @@ def test_talos_reduced_equals_pinocchios_urdf_model_with_its_srdf():
     np.testing.assert_array_equal(robot.limits.v_max, reference.velocityLimit[index])
 
 
-@needs_talos
+@pytest.mark.example_robot_data
 def test_talos_full_fixes_the_srdfs_passive_finger_joints():
     robot = robots.load("talos_full")
     passive = Srdf.read(robots.example_robot_data() / "talos_data" / "srdf" / "talos.srdf").passive
@@ -187,7 +180,7 @@ def test_talos_full_fixes_the_srdfs_passive_finger_joints():
     assert_equals_pinocchio(robot, _talos_reference("talos_full_v2.urdf", passive), states=3)
 
 
-@needs_talos
+@pytest.mark.example_robot_data
 def test_talos_gets_frames_soles_and_a_standing_pose():
     robot = robots.load("talos")
     frames = robot.frames
@@ -209,7 +202,7 @@ def test_talos_gets_frames_soles_and_a_standing_pose():
     assert sim.penetrations() == []
 
 
-@needs_talos
+@pytest.mark.example_robot_data
 def test_self_collision_follows_the_srdfs_collision_matrix_and_bad_pairs_are_named_at_start():
     urdf = robots.example_robot_data() / "talos_data" / "robots" / "talos_reduced.urdf"
     with_srdf, without = robots.load("talos"), robots.load(urdf)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from importlib import metadata
 
 import pytest
 
@@ -47,13 +46,7 @@ def test_stand_with_a_side_push_reports_it(capsys):
     assert result["swing_rms_m"] is None and result["warnings_total"] == 0
 
 
-needs_talos = pytest.mark.skipif(
-    not any(d.metadata["Name"] == "example-robot-data" for d in metadata.distributions()),
-    reason="example-robot-data is not installed",
-)
-
-
-@needs_talos
+@pytest.mark.example_robot_data
 def test_talos_stands_through_a_push_and_its_recording_shows_its_meshes(tmp_path, screenshot):
     html = tmp_path / "talos.html"
     out = subprocess.run(

@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robots.humanoid import SIDES
 from wbc.behaviours.lipm import CoMTrajectory, com_from_zmp
 
-SIDES = ("left", "right")
 PLAN_DT = 0.005
 """Sampling period (s) of the ZMP reference and the CoM plan (the CoM is exact between samples)."""
 
