@@ -111,7 +111,7 @@ class Surface:
 
 HUMANOID_STANCE = Stance()
 LADDER = Ladder()
-CLIMBING_LADDER = Ladder(distance=0.25, n_rungs=10, hand_spacing=0.40, incline=55.0)
+CLIMBING_LADDER = Ladder(distance=0.25, n_rungs=10, hand_spacing=0.30, incline=55.0)
 """The ladder the climbing stances are solved for (``wbc.behaviours.climb_stances``; scene
 "climb"), leaning at 55° like a step ladder: on the vertical ladder, or at 65–75°, the stances
 with one foot a rung up are out of the legs' reach or put a thigh or shin 2–5 cm into the rungs

@@ -223,7 +223,7 @@ def _demo(args: argparse.Namespace) -> int:
     result = demo.demo(
         args.name, args.backend, args.duration, args.push or 0.0, args.push_time, args.push_duration,
         args.push_direction or "x", args.abrupt, args.html, args.live, progress=progress, force_law=args.force_law,
-        robot=args.robot, srdf=args.srdf,
+        robot=args.robot, srdf=args.srdf, rungs=args.rungs,
     )
     _print(result, args.json)
     return 1 if result["fell"] else 0
@@ -333,9 +333,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser("demo", help="run a humanoid behaviour in MuJoCo, record it for Meshcat, print its metrics")
     demo.add_argument(
-        "name", choices=["stand", "walk", "jump", "wipe"],
+        "name", choices=["stand", "walk", "jump", "wipe", "climb"],
         help="stand: balance on both feet, pushed; walk: 3.3 m straight then a 90° turn; "
-        "jump: squat, thrust, flight, landing; wipe: walk to a window, wipe it at 10 N while stepping sideways",
+        "jump: squat, thrust, flight, landing; wipe: walk to a window, wipe it at 10 N while stepping sideways; "
+        "climb: climb a 55° ladder one limb at a time",
     )
     demo.add_argument("--backend", choices=["hqp", "analytic"], default="hqp", help="the whole-body back-end (default hqp)")
     demo.add_argument("--html", metavar="FILE", help="write a self-contained Meshcat HTML recording (atomically)")
@@ -348,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--find-limit", action="store_true", help="stand: search the largest push survived (bisection, 10 N)")
     demo.add_argument("--abrupt", action="store_true", help="switch contacts at once, without the force ramps of Ch. 5.3")
     demo.add_argument("--force-law", choices=["aob", "pid"], default="aob", help="wipe: the force controller (default aob, the Active Observer)")
+    demo.add_argument("--rungs", type=int, default=None, help="climb: how many rungs to climb (default 4)")
     demo.add_argument("--robot", default="humanoid", metavar="NAME_OR_FILE",
                       help="stand: the robot, a name (humanoid, talos, talos_full) or a .urdf / .xml file (default humanoid)")
     demo.add_argument("--srdf", metavar="FILE", default=None, help="stand: the SRDF of a --robot URDF (poses, passive joints, rotors)")

@@ -1,4 +1,4 @@
-"""Demos a new user runs first (``wbc demo stand | walk | jump | wipe``): a behaviour of
+"""Demos a new user runs first (``wbc demo stand | walk | jump | wipe | climb``): a behaviour of
 :mod:`wbc.behaviours` on the humanoid in MuJoCo under either back-end, recorded for Meshcat and
 measured (see :func:`wbc.behaviours.run` for the metrics).
 
@@ -8,6 +8,7 @@ measured (see :func:`wbc.behaviours.run` for the metrics).
 * ``jump``: squat, thrust, flight, landing and standing (Ch. 5.4.3).
 * ``wipe``: walk to a window, press a sponge on it at 10 N with the Active Observer (or the PI
   law) and wipe circles while stepping sideways along it (Ch. 5.4.5).
+* ``climb``: climb ``rungs`` rungs of a 55° ladder, one limb at a time (Ch. 5.4.4).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 import robots
 from wbc.behaviours import Push, run
+from wbc.behaviours.climb import Climb
 from wbc.behaviours.jump import Jump
 from wbc.behaviours.runner import body_of
 from wbc.behaviours.stand import Stand
@@ -26,7 +28,7 @@ from wbc.behaviours.walk import Walk
 from wbc.behaviours.wipe import FORCE_LAWS, Wipe
 from wbc.stacks import frames_of
 
-DEMOS = ("stand", "walk", "jump", "wipe")
+DEMOS = ("stand", "walk", "jump", "wipe", "climb")
 DIRECTIONS = {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0])}
 """Push directions: x from behind (the robot faces +x), y from its right side."""
 STAND_DURATION = 3.0
@@ -55,6 +57,7 @@ def demo(
     force_law: str = "aob",
     robot: str = "humanoid",
     srdf: str | Path | None = None,
+    rungs: int | None = None,
 ) -> dict:
     """Run the demo ``name`` (see ``DEMOS``) and return its metrics.
 
@@ -63,7 +66,7 @@ def demo(
     ``abrupt`` switches contacts without the 5.3 force ramps. ``force_law`` ("aob" or "pid") is
     the wiping demo's force controller. ``robot`` (with ``srdf``) is what ``robots.load`` takes —
     a name or a URDF/MJCF file — for the standing demo; the others are the built-in humanoid's.
-    Bad values raise ``ValueError`` naming the option and what is allowed.
+    ``rungs`` is how many rungs the climbing demo climbs (default 4). Bad values raise ``ValueError`` naming the option and what is allowed.
     """
     if name not in DEMOS:
         raise ValueError(f"unknown demo {name!r}; choose from {DEMOS}")
@@ -81,11 +84,18 @@ def demo(
         raise ValueError("--force-law chooses the wiping demo's force controller: use it with 'wbc demo wipe'")
     if (robot != "humanoid" or srdf is not None) and name != "stand":
         raise ValueError(f"--robot and --srdf work with 'wbc demo stand'; {name!r} is built for the built-in humanoid")
+    if rungs is not None and name != "climb":
+        raise ValueError("--rungs is how far the climbing demo climbs: use it with 'wbc demo climb'")
     model = robots.load(robot, srdf=srdf)
-    behaviour = Wipe(model, force_law=force_law) if name == "wipe" else _behaviour(name, model, duration)
+    if name == "wipe":
+        behaviour = Wipe(model, force_law=force_law)
+    elif name == "climb":
+        behaviour = Climb(model, 4 if rungs is None else rungs)
+    else:
+        behaviour = _behaviour(name, model, duration)
     length = duration if duration is not None else behaviour.duration + (0.0 if name == "stand" else 1.0)
     if push_time is None:
-        push_time = {"stand": 1.0, "walk": 0.45 * length, "jump": 0.5, "wipe": 0.45 * length}[name]
+        push_time = {"stand": 1.0, "walk": 0.45 * length, "jump": 0.5, "wipe": 0.45 * length, "climb": 0.45 * length}[name]
     if push > 0 and push_time >= length:
         raise ValueError(f"the push at {push_time} s would come after the end of the run ({length} s); "
                          f"lengthen --duration or move --push-time")

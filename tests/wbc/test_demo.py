@@ -75,6 +75,8 @@ def test_talos_stands_through_a_push_and_its_recording_shows_its_meshes(tmp_path
         (["demo", "walk", "--force-law", "pid"], "use it with 'wbc demo wipe'"),
         (["demo", "walk", "--robot", "talos"], "--robot and --srdf work with 'wbc demo stand'"),
         (["demo", "stand", "--robot", "tallos"], "unknown robot 'tallos'"),
+        (["demo", "walk", "--rungs", "2"], "use it with 'wbc demo climb'"),
+        (["demo", "climb", "--rungs", "9"], "rungs must be an integer from 1 to 5"),
     ],
 )
 def test_bad_input_is_refused_before_simulating(argv, message, capsys):

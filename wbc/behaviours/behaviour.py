@@ -85,6 +85,11 @@ class Behaviour:
     noslip_iterations = 10
     """MuJoCo's noslip iterations for this behaviour's simulation (see ``wbc.sim.Simulation``):
     the ground's friction without creep; 0 where a compliant contact must keep its own forces."""
+    grasps: tuple[str, ...] = ()
+    """Robot sites that grasp the scene (``wbc.sim.Simulation(grasps=...)``): the runner closes
+    a site's grasp while a phase holds a grasp contact on that frame, and opens it otherwise."""
+    grasp_torque = False
+    """Whether those grasps hold the site's orientation too (MuJoCo's weld), not only its position."""
 
     def __init__(
         self,
@@ -110,6 +115,7 @@ class Behaviour:
         weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
         self.ramp_force = 1.5 * weight if ramp_force is None else float(ramp_force)
         self._f_max = {name: c.f_max for name, c in self.contacts.items()}
+        self._f_min = {name: c.f_min for name, c in self.contacts.items()}
         self._size = {name: tuple(c.size) for name, c in self.contacts.items()}
         self._stacks: dict[tuple, Stack] = {}
         self._surfaces = dict(surfaces or {})
@@ -173,8 +179,9 @@ class Behaviour:
                 size = (size[0] * shrink, size[1] * shrink)
             if size != contact.size:
                 contact.size = size
-            if f_max != contact.f_max:
-                contact.set_force_bounds(min(contact.f_min, f_max), f_max)
+            f_min = min(self._f_min[name], f_max)
+            if (f_min, f_max) != (contact.f_min, contact.f_max):
+                contact.set_force_bounds(f_min, f_max)
 
 
 class Schedule:

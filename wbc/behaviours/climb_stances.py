@@ -9,9 +9,9 @@ pair of collision geoms — a robot geom and a rung it does not stand or hold on
 bodies that are not parent and child — kept ``CLEARANCE`` apart, by MuJoCo's own distances
 (``mj_geomDistance``). The IK alone left a raised shin or thigh 2–5 cm inside the rung above.
 
-These are the stances of the climbing behaviour of Ch. 5.4.4, which is not built yet: moving
-between them in MuJoCo, the shoulders reach their 100 N·m limits as soon as a foot leaves its
-rung (the issue's note has the measurements).
+These are the stances of the climbing behaviour of Ch. 5.4.4 (``wbc.behaviours.climb``); the
+same solver places the waypoints of a limb's move (``free``: a limb off its rungs, clear of all
+of them) and may hold the CoM a set distance ahead of the soles (``com_ahead``).
 """
 
 from __future__ import annotations
@@ -33,15 +33,19 @@ KNEE_CLEARANCE = 0.14
 shin capsule's radius is 0.05 m)."""
 KNEE_HEIGHT = 0.45
 """Height (m) of a knee above its sole where that clearance is taken."""
-CLEARANCE = 0.015
+CLEARANCE = 0.03
 """Distance (m) the repair keeps between geoms that must not touch."""
 PLACEMENT_TOLERANCE = 5e-3
 """Largest distance (m) of a sole or palm from its place that a stance may have."""
-WEIGHTS = {"position": 100.0, "orientation": 30.0, "palm": 3.0, "posture": 0.03, "clearance": 100.0}
+WEIGHTS = {"position": 100.0, "orientation": 30.0, "palm": 3.0, "posture": 0.03, "clearance": 100.0, "com": 30.0}
 """Weights of the repair's residuals (per m, rad or unit vector)."""
 LIMIT_MARGIN = 0.15
 """The repair keeps every joint this far (rad) inside its limits (at 0.02 the stances had straight
 elbows and the knee and ankle limits bound as soon as a foot moved)."""
+
+
+LIMB_FRAMES = ("l_sole", "r_sole", "l_hand", "r_hand")
+"""The frames a stance places, in :class:`Stance` order (feet, then hands)."""
 
 
 @dataclass(frozen=True)
@@ -67,10 +71,11 @@ def places(stance: Stance, ladder: Ladder = CLIMBING_LADDER) -> dict[str, np.nda
 
 
 class StanceSolver:
-    """Solves :class:`Stance` s of the humanoid ``robot`` on ``ladder`` (see the module)."""
+    """Solves :class:`Stance` s of the humanoid ``robot`` on ``ladder`` (see the module); with
+    ``com_ahead`` (m) the CoM is held that far ahead (+x, towards the ladder) of the soles' middle."""
 
-    def __init__(self, robot: Robot, ladder: Ladder = CLIMBING_LADDER):
-        self.robot, self.ladder = robot, ladder
+    def __init__(self, robot: Robot, ladder: Ladder = CLIMBING_LADDER, com_ahead: float | None = None):
+        self.robot, self.ladder, self.com_ahead = robot, ladder, com_ahead
         self.sim = Simulation(robot, (ground(), *ladder_objects(ladder)))
         m = self.sim.model
         self.rungs = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"rung{i}") for i in range(ladder.n_rungs)]
@@ -88,13 +93,18 @@ class StanceSolver:
             limb: {g for g in self.robot_geoms if m.geom_bodyid[g] == m.body(limb).id} for limb in ("l_foot", "r_foot", "l_hand", "r_hand")
         }
 
-    def solve(self, stance: Stance, seed: np.ndarray | None = None) -> np.ndarray:
-        """q (nq,) of ``stance``; ``RuntimeError`` naming the placement or the geoms it cannot meet."""
-        target = places(stance, self.ladder)
+    def solve(self, stance: Stance, seed: np.ndarray | None = None, free: dict[str, np.ndarray] | None = None) -> np.ndarray:
+        """q (nq,) of ``stance``; ``RuntimeError`` naming the placement or the geoms it cannot meet.
+
+        ``free`` moves limbs off their rungs: sole or palm frame name → the position (m) it takes
+        instead, clear of every rung (a waypoint of a limb's move)."""
+        free = free or {}
+        target = places(stance, self.ladder) | {f: np.asarray(p, dtype=float) for f, p in free.items()}
         q0 = self._ik(stance, target) if seed is None else seed
         resting: dict[int, set[int]] = {}
-        for limb, rung in zip(("l_foot", "r_foot", "l_hand", "r_hand"), (*stance.feet, *stance.hands)):
-            resting.setdefault(self.rungs[rung], set()).update(self._limb_geoms[limb])
+        for limb, frame, rung in zip(("l_foot", "r_foot", "l_hand", "r_hand"), LIMB_FRAMES, (*stance.feet, *stance.hands)):
+            if frame not in free:
+                resting.setdefault(self.rungs[rung], set()).update(self._limb_geoms[limb])
         k = self.robot.k
         low, high = self.robot.limits.q_min + LIMIT_MARGIN, self.robot.limits.q_max - LIMIT_MARGIN
         q0 = q0.copy()
@@ -110,9 +120,10 @@ class StanceSolver:
 
     def _ik(self, stance: Stance, target: dict[str, np.ndarray]) -> np.ndarray:
         ik = InverseKinematics(self.robot, seed=HUMANOID_CROUCH | ARMS_FORWARD)
-        for side, rung in (("l", stance.feet[0]), ("r", stance.feet[1])):
-            ik.frame(f"{side}_sole", target[f"{side}_sole"])
-            ik.behind(f"{side}_shin", self.ladder.x_at(self.ladder.rung(rung)[2] + KNEE_HEIGHT) - KNEE_CLEARANCE)
+        for side in "lr":
+            sole = target[f"{side}_sole"]
+            ik.frame(f"{side}_sole", sole)
+            ik.behind(f"{side}_shin", self.ladder.x_at(sole[2] + KNEE_HEIGHT) - KNEE_CLEARANCE)
         for side in "lr":
             ik.point(f"{side}_hand", target[f"{side}_hand"])
             ik.align(f"{side}_hand", np.array([0.0, 0.0, 1.0]), -self.ladder.normal, weight=0.01)
@@ -140,6 +151,9 @@ class StanceSolver:
                 out.append(w["palm"] * (placement.rotation[:, 2] + self.ladder.normal))
                 out.append(w["palm"] * placement.rotation[[0, 2], 0])
         out.append(w["posture"] * dq[6:])
+        if self.com_ahead is not None:
+            soles = (target["l_sole"][0] + target["r_sole"][0]) / 2
+            out.append([w["com"] * (pin.centerOfMass(robot.model, robot.data, q)[0] - soles - self.com_ahead)])
         out.append(w["clearance"] * self._overlaps(q, apart))
         return np.concatenate(out)
 

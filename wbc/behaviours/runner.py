@@ -92,7 +92,8 @@ def run(
         raise ValueError(f"pushes at {[p.time for p in late]} s fall after the end of the run ({duration} s)")
     robot = behaviour.robot
     world = scene(behaviour.scene) if isinstance(behaviour.scene, str) else tuple(behaviour.scene)
-    sim = Simulation(robot, world, q0=behaviour.q0, noslip_iterations=behaviour.noslip_iterations)
+    sim = Simulation(robot, world, q0=behaviour.q0, noslip_iterations=behaviour.noslip_iterations,
+                     grasps=behaviour.grasps, grasp_torque=behaviour.grasp_torque)
     schedule = Schedule(behaviour)
     # The simulated joints have the description's viscous damping; compensate it as a drive would
     # (measured, run(Walk(robot, straight(1.2, 0.3))) with joint_damping=False here: the swing
@@ -138,6 +139,7 @@ def run(
             sim.push(p.body, np.array(p.force, dtype=float), p.duration)
             metrics.pushes.append(p)
         command = controller.tick(q, v, sim.t, sensed=sensed, prepare=step_behaviour)
+        hold_grasps(sim, behaviour, phase)
         metrics.observe(phase, command, touching)
         behaviour.observe(sim, phase, sim.t)
         if recorder is not None and ticks % frame_every == 0:
@@ -162,6 +164,15 @@ def run(
             elif live:
                 (progress or _stderr)("live view: the run is over; closing it (stdin is not a terminal)")
     return result
+
+
+def hold_grasps(sim: Simulation, behaviour: Behaviour, phase) -> None:
+    """Close each of ``behaviour.grasps`` whose grasp contact ``phase`` holds, open the others
+    (a grasp closes where its site is at that tick)."""
+    held = {behaviour.contacts[name].frame for name in phase.contacts if behaviour.contacts[name].grasp}
+    for site in behaviour.grasps:
+        if (site in held) != sim.holding(site):
+            sim.grasp(site, site in held)
 
 
 SURFACE_MISMATCH = 5e-3
@@ -202,7 +213,7 @@ LIVE_WAIT_S = 60.0
 class Metrics:
     """What the runner measures, tick by tick, from the simulation. :meth:`result` returns:
 
-    * ``fell`` (and ``fell_at_s``): a robot body other than the behaviour's contact bodies
+    * ``fell`` (and ``fell_at_s``, ``fell_how``): a robot body other than the behaviour's contact bodies
       touched the world, or the CoM dropped more than ``FELL_COM_DROP`` below its start;
     * ``steps``: contacts made (phases that make a contact, entered before any fall);
       ``distance_m``: the path of the middle of the contact frames, sampled at each of them;
@@ -250,6 +261,7 @@ class Metrics:
         self.warnings: list[str] = startup_checks(behaviour, sim)
         self.pushes: list = []
         self.fell_at: float | None = None
+        self.fell_how: str | None = None
         self.com_path, self.foot_paths = [], {name: [] for name in behaviour.contacts}
         self.touchdowns: list[tuple[float, np.ndarray]] = []
         self._points: list = []
@@ -289,6 +301,9 @@ class Metrics:
         allowed = set(self.contact_bodies.values())
         if self.fell_at is None and (touching - allowed or self.com0[2] - robot.com[2] > FELL_COM_DROP):
             self.fell_at = self.sim.t
+            stray = sorted(touching - allowed)
+            self.fell_how = (f"{', '.join(stray)} touched the world" if stray else
+                             f"the CoM dropped {self.com0[2] - robot.com[2]:.2f} m (more than {FELL_COM_DROP} m)")
         self._cones()
         lowest = min(self._lowest_point(c.frame, self.soles[c.name]) for c in self.behaviour.contacts.values())
         self.lowest_max = max(self.lowest_max, lowest)
@@ -345,8 +360,8 @@ class Metrics:
         return float((placement.translation + corners @ placement.rotation.T)[:, 2].min())
 
     def arrows(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """This tick's arrows: each contact body's simulated force at its centre of pressure, and
-        the pushes acting now."""
+        """This tick's arrows: each contact body's simulated force at its centre of pressure, each
+        closed grasp's force at its site, and the pushes acting now."""
         arrows = {}
         for body in set(self.contact_bodies.values()):
             mine = [p for p in self._points if p.body == body]
@@ -355,6 +370,11 @@ class Metrics:
                 weights = np.array([max(float(p.force_world @ force), 0.0) for p in mine])
                 where = np.average([p.position for p in mine], axis=0, weights=weights if weights.sum() > 0 else None)
                 arrows[f"force:{body}"] = (where, FORCE_SCALE * force)
+        for site in self.sim.grasps:
+            if self.sim.holding(site):
+                force = self.sim.grasp_force(site)
+                if np.linalg.norm(force) > 1.0:
+                    arrows[f"force:{site}"] = (self.robot.frame_placement(site).translation.copy(), FORCE_SCALE * force)
         for i, p in enumerate(self.pushes):
             if p.time <= self.sim.t < p.time + p.duration:
                 vector = PUSH_SCALE * np.array(p.force, dtype=float)
@@ -388,6 +408,7 @@ class Metrics:
             "robot": self.robot.name,
             "fell": self.fell_at is not None,
             "fell_at_s": self.fell_at,
+            "fell_how": self.fell_how,
             "steps": steps,
             "distance_m": distance,
             "average_speed_mps": distance / walking if walking > 0 else 0.0,

@@ -103,7 +103,10 @@ class Simulation:
     ``grasps`` names robot sites that can grasp the scene (a hand closing on a rung): each gets a
     ball joint (MuJoCo's ``connect``) to a mocap body of the world, off until :meth:`grasp`
     closes it where the site then is. It holds the site's position, not its orientation: a hand
-    on a rung turns about its grip, as the point grasp of ``tasks.contact`` assumes.
+    on a rung turns about its grip, as the point grasp of ``tasks.contact`` assumes;
+    ``grasp_torque`` makes it a weld that holds the orientation too (a power grasp, the 6-D grasp
+    contact). A grasping site's body does not collide with the scene: the grasp carries its
+    forces (a palm's collision with the rung it holds fought the ball joint with 0.1–1.2 kN).
     """
 
     def __init__(
@@ -121,6 +124,7 @@ class Simulation:
         v0: np.ndarray | None = None,
         noslip_iterations: int = 0,
         grasps: Sequence[str] = (),
+        grasp_torque: bool = False,
     ):
         if not (np.isfinite(timestep) and timestep > 0):
             raise ValueError(f"timestep must be a positive number of seconds, got {timestep}")
@@ -136,6 +140,7 @@ class Simulation:
         self.noslip_iterations = noslip_iterations
         self.sensor_noise = sensor_noise or SensorNoise()
         self.grasps = tuple(grasps)
+        self.grasp_torque = bool(grasp_torque)
         self._rng = np.random.default_rng(seed)
         self.model = self._build_model()
         self.data = mujoco.MjData(self.model)
@@ -181,14 +186,16 @@ class Simulation:
                         solimp=[IMPEDANCE, IMPEDANCE, 0.001, 0.5, 2.0],
                     )
                     self._compliant.append((obj, obj.name, robot_geom.name))
-        sites = {site.name for site in spec.sites}
+        sites = {site.name: site for site in spec.sites}
         for name in self.grasps:
             if name not in sites:
                 raise ValueError(f"grasps: {name!r} is not a site of {self.robot.name!r}; sites: {sorted(sites)}")
+            spec.add_exclude(bodyname1=sites[name].parent.name, bodyname2="world")
             holder = spec.worldbody.add_body(name=f"grasp:{name}", mocap=True)
             holder.add_site(name=f"grasp:{name}")
             spec.add_equality(
-                name=f"grasp:{name}", type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                name=f"grasp:{name}", type=mujoco.mjtEq.mjEQ_WELD if self.grasp_torque else mujoco.mjtEq.mjEQ_CONNECT,
+                objtype=mujoco.mjtObj.mjOBJ_SITE,
                 name1=name, name2=f"grasp:{name}", active=False, solref=list(GRASP_SOLREF),
             )
         model = spec.compile()
@@ -365,7 +372,7 @@ class Simulation:
         if not self.data.eq_active[eq]:
             return np.zeros(3)
         rows = np.flatnonzero((self.data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (self.data.efc_id == eq))
-        return self.data.efc_force[rows].copy() if rows.size == 3 else np.zeros(3)
+        return self.data.efc_force[rows[:3]].copy() if rows.size in (3, 6) else np.zeros(3)
 
     def penetrations(self, depth: float = PENETRATION_CHECK) -> list[str]:
         """The contacts of the present state deeper than ``depth`` m, each as "body–other: d mm"

@@ -53,6 +53,22 @@ def test_releasing_drives_the_force_bound_to_zero_and_making_ramps_it_up(robot):
     assert right.f_max == nominal and right.size == size
 
 
+def test_a_contact_released_and_made_again_gets_its_least_force_back(robot):
+    q0 = robot.configuration("stand")
+    body = HumanoidTasks(robot, q0)
+    right = body.contacts["right"]
+    right.set_force_bounds(50.0, right.f_max)
+    both = tuple(c.name for c in body.contacts.values())
+    off, on = Phase("off", 0.4, both, releasing=(right.name,)), Phase("on", 0.4, both, making=(right.name,))
+    b = Behaviour(robot, q0, list(body.contacts.values()), [[body.com], [body.posture]], [off, on])
+    b.bound_contacts(off, 0.4, abrupt=False)
+    assert right.f_min == right.f_max == pytest.approx(0.0, abs=1e-9)  # released: no force at all
+    b.bound_contacts(on, 0.01, abrupt=False)
+    assert 0.0 < right.f_min == right.f_max < 50.0  # ramping up: the least force follows the bound
+    b.bound_contacts(on, 0.3, abrupt=False)
+    assert right.f_min == pytest.approx(50.0)  # made: its own least force again
+
+
 def test_the_schedule_runs_timed_phases_and_waits_for_an_entry_condition(robot):
     touched = {"now": False}
     b = _behaviour(robot, [

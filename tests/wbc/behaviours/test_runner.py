@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import subprocess
 
+import numpy as np
 import pytest
 
 import robots
@@ -67,3 +68,29 @@ def test_the_startup_checks_name_penetrations_and_a_surface_the_foot_has_not(rob
                      surfaces={name: (0.30, 0.11) for name in both})
     said = startup_checks(wide, Simulation(robot, scene("ground"), q0=q0))
     assert len(said) == 2 and "declared surface 0.300 × 0.110 m, but its collision geometry stands on 0.250 × 0.110 m" in said[0]
+
+
+def test_a_phase_that_holds_a_grasp_contact_closes_that_grasp_and_the_next_opens_it(robot):
+    from tasks.contact import Contact
+    from wbc.behaviours.behaviour import Behaviour, Phase
+    from wbc.behaviours.body import HumanoidTasks
+    from wbc.sim import Simulation
+
+    q0 = robot.configuration("stand")
+    body = HumanoidTasks(robot, q0)
+    grip = Contact("l_hand", "point", grasp=True, f_max=200.0)
+    soles = tuple(c.name for c in body.contacts.values())
+    phases = [Phase("hold", 0.1, (*soles, grip.name)), Phase("free", 0.1, soles)]
+
+    class Holding(Behaviour):
+        grasps = ("l_hand",)
+
+    holding = Holding(robot, q0, [*body.contacts.values(), grip], [[body.com], [body.posture]], phases)
+    sim = Simulation(robot, (), q0=q0, grasps=holding.grasps)
+    runner.hold_grasps(sim, holding, phases[0])
+    assert sim.holding("l_hand")
+    where = sim.data.mocap_pos[0].copy()
+    runner.hold_grasps(sim, holding, phases[0])  # already closed: left where it closed
+    np.testing.assert_array_equal(sim.data.mocap_pos[0], where)
+    runner.hold_grasps(sim, holding, phases[1])
+    assert not sim.holding("l_hand")

@@ -234,6 +234,7 @@ def test_a_closed_grasp_holds_the_hand_where_it_closed_and_lets_it_go_when_opene
     for _ in range(200):
         sim.step(np.zeros(robot.k))
     assert sim.data.site_xpos[site][2] < start[2] - 0.1  # let go: it falls
+    assert not any(c.body in ("l_hand", "r_hand") and c.other in ("ground", "rung0") for c in sim.contacts())
     with pytest.raises(ValueError, match=r"'pelvis' cannot grasp; the simulation's grasps are \['l_hand', 'r_hand'\]"):
         sim.grasp("pelvis", True)
     with pytest.raises(ValueError, match=r"grasps: 'palm' is not a site of 'humanoid'"):
@@ -257,3 +258,32 @@ def test_an_inclined_ladders_rungs_and_rails_lean_away_at_its_incline():
         Ladder(incline=30)
     with pytest.raises(ValueError, match=r"rung 10 is not on the ladder \(rungs 0–9\)"):
         CLIMBING_LADDER.rung(10)
+
+
+def test_a_grasp_with_torque_holds_the_hand_s_orientation_too(load_robot):
+    robot = load_robot("humanoid", None)
+    q = robot.configuration("stand")
+    q[2] += 0.5
+    turns = {}
+    for torque in (False, True):
+        sim = Simulation(robot, (), q0=q, grasps=("l_hand",), grasp_torque=torque)
+        sim.grasp("l_hand", True)
+        site = sim.model.site("l_hand").id
+        start = sim.data.site_xmat[site].reshape(3, 3).copy()
+        for _ in range(400):
+            sim.step(np.zeros(robot.k))
+        turned = sim.data.site_xmat[site].reshape(3, 3) @ start.T
+        turns[torque] = float(np.arccos(np.clip((np.trace(turned) - 1) / 2, -1, 1)))
+        assert np.linalg.norm(sim.data.site_xpos[site] - sim.data.mocap_pos[0]) < 5e-3  # it hangs by one hand
+    assert turns[True] < 0.02 < turns[False]  # the weld holds the hand's orientation; the ball joint lets it swing
+
+
+def test_a_grasping_hand_passes_through_the_scene_the_grasp_carries_its_forces(load_robot):
+    from wbc.sim import scene
+
+    robot = load_robot("humanoid", None)
+    q = robot.configuration("stand")
+    sim = Simulation(robot, scene("climb"), q0=q, grasps=("l_hand",))
+    hands = [g for g in range(sim.model.ngeom) if sim.model.geom_bodyid[g] == sim.model.body("l_hand").id and sim.model.geom_contype[g]]
+    pairs = {(int(s) >> 16, int(s) & 0xFFFF) for s in sim.model.exclude_signature}
+    assert hands and (0, sim.model.body("l_hand").id) in pairs

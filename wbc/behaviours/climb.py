@@ -1,0 +1,302 @@
+"""Climbing a ladder (Ch. 5.4.4, Fig. 5.10): hands grasping rungs, feet standing on rungs, one
+limb moving at a time, the body one rung higher after each cycle of four moves.
+
+A cycle moves the left foot, the left hand, the right foot and the right hand up one rung each
+(``CYCLE``). Each move is three phases (Ch. 5.3): ``unload`` drives the limb's contact force to
+zero, ``move`` carries the limb along a collision-free path to the next rung with the other
+three contacts held, ``load`` makes the contact again and ramps its force bound up. The path
+and the whole body's motion along it are planned before the run: for each move, four
+configurations (:class:`~wbc.behaviours.climb_stances.StanceSolver`, clear of the rungs and of
+the robot itself by MuJoCo's distances) — the stance before, the limb lifted off its rung
+(a foot straight up, ``FOOT_LIFT`` above the rung it goes to, ``FOOT_BACK`` behind; a hand
+``HAND_CLEARANCE`` off the ladder), the limb above its new rung, the stance after — each with
+the CoM ``COM_AHEAD`` ahead of the soles, so the feet carry the weight and the hands balance it
+(5.44–5.49: the grasp forces stay inside their bounds). Between them every reference (the limb's
+placement, the CoM, the pelvis and torso orientations, the joints) follows the same
+minimum-jerk blend, with its velocity and acceleration fed forward.
+
+The task hierarchy: the moving limb's placement; the CoM and the pitch of each held sole about
+its rung (a line contact holds no moment about its own line: without this level a sole rolls
+on its rung); the pelvis and torso orientations with the posture. Feet are line contacts across
+their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held; hands are grasps
+holding force and moment (MuJoCo's weld, ``Simulation(grasp_torque=True)``) within
+``HAND_FORCE`` N per component. With point (ball-joint) grasps the wrists, free about the grip,
+drifted to their limits and the climb fell in the second move (measured while building this).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from robots import Robot
+from robots.configurations import CLIMBING_LADDER, Ladder
+from tasks.contact import Contact
+from tasks.limits import JointLimits, TorqueLimits
+from tasks.motion import CoMTask, FrameTask, PostureTask
+from wbc.behaviours.behaviour import Behaviour, Phase
+from wbc.behaviours.climb_stances import LIMB_FRAMES, Stance, StanceSolver
+from wbc.behaviours.gait import smooth
+
+CYCLE = (
+    ("l_sole", Stance((0, 0), (3, 3)), Stance((1, 0), (3, 3))),
+    ("l_hand", Stance((1, 0), (3, 3)), Stance((1, 0), (4, 3))),
+    ("r_sole", Stance((1, 0), (4, 3)), Stance((1, 1), (4, 3))),
+    ("r_hand", Stance((1, 1), (4, 3)), Stance((1, 1), (4, 4))),
+)
+"""One climbing cycle: (limb frame, stance before, stance after) of each move, in order."""
+SOLES = ("l_sole", "r_sole")
+HAND_FORCE = 450.0
+"""Bound (N) of each component of a grasp's force and moment (N·m); the wrists' motors (20 N·m)
+bound the moment in fact (a 5 N·m bound on it made the climb fall in its second move)."""
+FOOT_MU, FOOT_LY, FOOT_LOAD = 0.6, 0.04, 100.0
+"""A sole across a rung: friction μ, the length (m) of the line its centre of pressure may use,
+and the least normal force (N) it carries while held (so the hands never carry the body)."""
+FOOT_LIFT, FOOT_BACK, FOOT_SINK = 0.05, 0.03, 0.005
+"""A foot's path (m): lifted this far above the rung it goes to, this far behind the ladder's
+rungs, and aimed this far into the rung at touch-down (it lands on the rung, not above it)."""
+HAND_CLEARANCE = 0.08
+"""How far (m) off the ladder's plane a hand moves between rungs."""
+COM_AHEAD = 0.12
+"""Where the stances put the CoM: this far (m, horizontally, towards the ladder) ahead of the
+soles' middle (0.22 m without it: one hand could not hold the body while the other moved)."""
+WAYPOINT_TIMES = {"sole": (0.0, 0.45, 0.85, 1.0), "hand": (0.0, 0.25, 0.75, 1.0)}
+"""When (fraction of the move) a foot or a hand reaches each of its move's four configurations."""
+UNLOAD_S, FOOT_MOVE_S, HAND_MOVE_S, LOAD_S, HOLD_S = 0.8, 2.0, 3.5, 0.5, 1.0
+"""Phase durations (s): unloading a limb, moving a foot, moving a hand, loading it, and the
+holds at the start and the end (phases ``start`` and ``end``)."""
+BOUND_TOLERANCE = 1.0
+"""How far (N) a simulated force may pass its bound before it counts as outside it."""
+GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "posture": 300.0}
+"""Proportional gains (1/s²) of the tasks; each task is critically damped (K_d = 2√K_p)."""
+
+
+@dataclass(frozen=True)
+class LimbMove:
+    """One planned move: ``configurations`` (q, nq) at the fractions ``times`` of the move, and
+    what the references take from them (the CoM, the limb's placement, the pelvis and torso
+    rotations), already shifted to the rung it starts from."""
+
+    limb: str
+    times: tuple[float, ...]
+    configurations: tuple[np.ndarray, ...]
+    coms: tuple[np.ndarray, ...]
+    placements: tuple[pin.SE3, ...]
+    trunk: tuple[tuple[np.ndarray, np.ndarray], ...]
+
+    def segment(self, x: float) -> tuple[int, float, float, float]:
+        """At fraction x of the move: the segment k (between configurations k and k + 1), the
+        blend σ and its first two derivatives in x."""
+        x = min(max(x, 0.0), 1.0)
+        k = min(int(np.searchsorted(self.times, x, side="right")) - 1, len(self.times) - 2)
+        span = self.times[k + 1] - self.times[k]
+        sigma, d1, d2 = smooth((x - self.times[k]) / span)
+        return k, sigma, d1 / span, d2 / span**2
+
+
+def waypoints(limb: str, start: np.ndarray, end: np.ndarray, ladder: Ladder = CLIMBING_LADDER) -> tuple[np.ndarray, np.ndarray]:
+    """The two positions (m) between a limb's ``start`` and ``end`` on its rungs (see the module)."""
+    if limb in SOLES:
+        return start + [-FOOT_BACK, 0.0, end[2] - start[2] + FOOT_LIFT], end + [0.0, 0.0, FOOT_LIFT]
+    off = HAND_CLEARANCE * ladder.normal
+    return start + off, end + off
+
+
+@functools.cache
+def plan_cycle(xml: str, name: str = "humanoid") -> dict[str, tuple[np.ndarray, ...]]:
+    """The four configurations of each move of ``CYCLE`` (limb frame → q before, lifted, above,
+    after) for the robot of MJCF text ``xml`` on ``CLIMBING_LADDER``, solved once per process
+    (about a minute); ``RuntimeError`` if a stance cannot be placed clear of the ladder."""
+    robot = Robot(name, xml)
+    solver = StanceSolver(robot, CLIMBING_LADDER, com_ahead=COM_AHEAD)
+    stances: dict[Stance, np.ndarray] = {}
+    for _, before, after in CYCLE:
+        for stance in (before, after):
+            if stance not in stances:
+                previous = next(reversed(stances.values()), None)
+                try:
+                    stances[stance] = solver.solve(stance)
+                except RuntimeError:
+                    if previous is None:
+                        raise
+                    stances[stance] = solver.solve(stance, seed=previous)
+    data = robot.model.createData()
+    plan = {}
+    for limb, before, after in CYCLE:
+        ends = []
+        for stance in (before, after):
+            pin.framesForwardKinematics(robot.model, data, stances[stance])
+            ends.append(data.oMf[robot.frame_id(limb)].translation.copy())
+        middle, seed = [], stances[before]
+        for point in waypoints(limb, *ends):
+            seed = solver.solve(before, seed=seed, free={limb: point})
+            middle.append(seed)
+        plan[limb] = (stances[before], *middle, stances[after])
+    return plan
+
+
+def limb_move(robot: Robot, limb: str, configurations: tuple[np.ndarray, ...], rise: np.ndarray) -> LimbMove:
+    """The :class:`LimbMove` of ``limb`` through ``configurations``, raised by ``rise`` (m)."""
+    data = robot.model.createData()
+    shifted = tuple(np.concatenate([q[:3] + rise, q[3:]]) for q in configurations)
+    coms, placements, trunk = [], [], []
+    for q in shifted:
+        coms.append(pin.centerOfMass(robot.model, data, q).copy())
+        pin.framesForwardKinematics(robot.model, data, q)
+        placements.append(data.oMf[robot.frame_id(limb)].copy())
+        trunk.append(tuple(data.oMf[robot.frame_id(f)].rotation.copy() for f in (robot.frames.pelvis, robot.frames.torso)))
+    if limb in SOLES:
+        placements[-1].translation[2] -= FOOT_SINK
+    times = WAYPOINT_TIMES["sole" if limb in SOLES else "hand"]
+    return LimbMove(limb, times, shifted, tuple(coms), tuple(placements), tuple(trunk))
+
+
+class Climb(Behaviour):
+    """The built-in humanoid climbs ``rungs`` rungs of ``CLIMBING_LADDER`` (see the module)."""
+
+    name = "climb"
+    scene = "climb"
+    grasps = ("l_hand", "r_hand")
+    grasp_torque = True
+
+    def __init__(self, robot: Robot, rungs: int = 4):
+        if not (isinstance(rungs, (int, np.integer)) and 1 <= rungs <= CLIMBING_LADDER.n_rungs - 5):
+            raise ValueError(f"rungs must be an integer from 1 to {CLIMBING_LADDER.n_rungs - 5} (the ladder's height), got {rungs!r}")
+        if robot.frames is None or set(LIMB_FRAMES) - set(robot.frame_names):
+            raise ValueError(f"climbing is planned for the built-in humanoid (frames {LIMB_FRAMES}); {robot.name!r} lacks them")
+        self.ladder, self.rungs = CLIMBING_LADDER, int(rungs)
+        plan = plan_cycle(robot.xml, robot.name)
+        q0 = plan[CYCLE[0][0]][0]
+        robot.update(q0, np.zeros(robot.nv))
+        kd = {name: 2.0 * np.sqrt(kp) for name, kp in GAINS.items()}
+        self.limb_tasks = {
+            f: FrameTask(f, robot.frame_placement(f).copy(), kp=GAINS["limb"], kd=kd["limb"], name=f"{f} move") for f in LIMB_FRAMES
+        }
+        self.com = CoMTask(robot.com.copy(), kp=GAINS["com"], kd=kd["com"])
+        self.sole_pitch = {
+            s: FrameTask(s, pin.SE3.Identity(), axes=("ry",), kp=GAINS["sole pitch"], kd=kd["sole pitch"], name=f"{s} pitch") for s in SOLES
+        }
+        self.trunk = [
+            FrameTask(f, robot.frame_placement(f).copy(), axes=("rx", "ry", "rz"), kp=GAINS["trunk"], kd=kd["trunk"], name=f"{f} orientation")
+            for f in (robot.frames.pelvis, robot.frames.torso)
+        ]
+        self.posture = PostureTask(q0[7:].copy(), kp=GAINS["posture"], kd=kd["posture"])
+        contacts = [Contact(s, "line", mu=FOOT_MU, size=(0.0, FOOT_LY), f_min=FOOT_LOAD, level=np.eye(3)) for s in SOLES]
+        contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=HAND_FORCE) for h in ("l_hand", "r_hand")]
+        self.contact_of = {c.frame: c.name for c in contacts}
+        held = tuple(c.name for c in contacts)
+        pitch = tuple(t.name for t in self.sole_pitch.values())
+        rise = self.ladder.rung(1) - self.ladder.rung(0)
+        self.moves: list[LimbMove] = []
+        phases = [Phase("start", HOLD_S, held, tasks=pitch)]
+        for cycle in range(self.rungs):
+            for limb, _, _ in CYCLE:
+                n = len(self.moves)
+                self.moves.append(limb_move(robot, limb, plan[limb], cycle * rise))
+                contact = self.contact_of[limb]
+                moving = HAND_MOVE_S if limb not in SOLES else FOOT_MOVE_S
+                others = tuple(p for p in pitch if not p.startswith(limb))
+                phases += [
+                    Phase(f"unload {limb} {n}", UNLOAD_S, held, tasks=pitch, releasing=(contact,)),
+                    Phase(f"move {limb} {n}", moving, tuple(c for c in held if c != contact), tasks=(self.limb_tasks[limb].name, *others)),
+                    Phase(f"load {limb} {n}", LOAD_S, held, tasks=pitch, making=(contact,)),
+                ]
+        phases.append(Phase("end", HOLD_S, held, tasks=pitch))
+        levels = [list(self.limb_tasks.values()), [self.com, *self.sole_pitch.values()], [*self.trunk, self.posture]]
+        optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values())]
+        surfaces = {self.contact_of[sole.frame]: sole.size for sole in robot.frames.soles.values()}
+        super().__init__(robot, q0, contacts, levels, phases, optional=optional, limits=(TorqueLimits(), JointLimits()),
+                         ramp=LOAD_S, ramp_force=HAND_FORCE, surfaces=surfaces)
+        self._start_offset: tuple[np.ndarray, np.ndarray] | None = None
+        self._sole_start = {s: float(robot.frame_placement(s).translation[2]) for s in SOLES}
+        self._forces: dict[str, dict[str, list[float]]] = {}
+        self.rungs_climbed, self.grasp_lost = 0, False
+        self.bound_ticks = self.ticks = 0
+
+    def _move(self, phase: Phase) -> tuple[LimbMove, str]:
+        """The move ``phase`` belongs to and its stage (the holds: the first move's start, the
+        last one's end)."""
+        words = phase.name.split()
+        if len(words) == 3:
+            return self.moves[int(words[2])], words[0]
+        return (self.moves[0], "unload") if phase.name == "start" else (self.moves[-1], "load")
+
+    def references(self, phase: Phase, s: float, t: float) -> None:
+        move, stage = self._move(phase)
+        x = {"unload": 0.0, "move": s / phase.duration, "load": 1.0}[stage]
+        k, sigma, d1, d2 = move.segment(x)
+        rate = 1.0 / phase.duration if stage == "move" else 0.0
+        v, a = d1 * rate, d2 * rate**2
+        q_a, q_b = move.configurations[k], move.configurations[k + 1]
+        self.posture.target = (1 - sigma) * q_a[7:] + sigma * q_b[7:]
+        self.posture.velocity, self.posture.acceleration = v * (q_b[7:] - q_a[7:]), a * (q_b[7:] - q_a[7:])
+        c_a, c_b = move.coms[k], move.coms[k + 1]
+        self.com.target, self.com.velocity, self.com.acceleration = (1 - sigma) * c_a + sigma * c_b, v * (c_b - c_a), a * (c_b - c_a)
+        for task, r_a, r_b in zip(self.trunk, *zip(move.trunk[k], move.trunk[k + 1])):
+            turn = pin.log3(r_a.T @ r_b)
+            task.target = pin.SE3(r_a @ pin.exp3(sigma * turn), np.zeros(3))
+            task.velocity, task.acceleration = np.r_[np.zeros(3), v * r_a @ turn], np.r_[np.zeros(3), a * r_a @ turn]
+        if stage != "move":
+            self._start_offset = None
+            return
+        task = self.limb_tasks[move.limb]
+        if self._start_offset is None:  # start from where the limb is, not where the plan put it
+            actual, planned = self.robot.frame_placement(move.limb), move.placements[0]
+            self._start_offset = (actual.translation - planned.translation, pin.log3(planned.rotation.T @ actual.rotation))
+        p_a, p_b = move.placements[k], move.placements[k + 1]
+        blend = smooth(x)
+        fade, fade_d1, fade_d2 = 1.0 - blend[0], -blend[1], -blend[2]
+        offset, turn_offset = self._start_offset
+        turn = pin.log3(p_a.rotation.T @ p_b.rotation)
+        rotation = p_a.rotation @ pin.exp3(sigma * turn) @ pin.exp3(fade * turn_offset)
+        task.target = pin.SE3(rotation, (1 - sigma) * p_a.translation + sigma * p_b.translation + fade * offset)
+        step = p_b.translation - p_a.translation
+        task.velocity = np.r_[v * step + fade_d1 * rate * offset, v * p_a.rotation @ turn]
+        task.acceleration = np.r_[a * step + fade_d2 * rate**2 * offset, a * p_a.rotation @ turn]
+
+    def observe(self, sim, phase: Phase, t: float) -> None:
+        """Record the climb's metrics: the rungs both feet rose by, and each contact's force —
+        simulated, and as the phase bounds it — per phase kind (see :meth:`metrics`)."""
+        self.ticks += 1
+        rise = min(self.robot.frame_placement(s).translation[2] - self._sole_start[s] for s in SOLES)
+        spacing = self.ladder.rung_spacing
+        if all(self.contact_of[s] in phase.contacts for s in SOLES):
+            self.rungs_climbed = max(self.rungs_climbed, int(np.floor(rise / spacing + 0.1)))
+        kind = " ".join(phase.name.split()[:2])
+        points = sim.contacts()
+        outside = False
+        for name in phase.contacts:
+            contact = self.contacts[name]
+            if contact.grasp:
+                value = float(np.abs(sim.grasp_force(contact.frame)).max())
+                bad = value > contact.f_max + BOUND_TOLERANCE
+                self.grasp_lost |= bad and name not in phase.releasing and name not in phase.making
+            else:
+                body = sim.model.body(sim.model.site_bodyid[sim.model.site(contact.frame).id]).name
+                value = sum(float(p.force_world[2]) for p in points if p.body == body)
+                bad = not contact.f_min - BOUND_TOLERANCE <= value <= contact.f_max + BOUND_TOLERANCE
+            outside |= bad
+            low, high = self._forces.setdefault(kind, {}).setdefault(contact.frame, [np.inf, -np.inf])
+            self._forces[kind][contact.frame] = [min(low, value), max(high, value)]
+        self.bound_ticks += outside
+
+    def metrics(self) -> dict:
+        """``rungs_climbed`` (rungs by which both feet rose, measured while both stood),
+        ``grasp_lost`` (a held grasp's simulated force passed ``HAND_FORCE`` outside its release
+        and making: the hand would have slipped), ``bound_violation_fraction`` (ticks where a
+        simulated grasp force component, or a sole's normal force, left the bounds the phase
+        gives it, by more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
+        kind and contact, the least and largest simulated force, N, beside its bound)."""
+        bounds = {c.frame: [c.f_min, c.f_max] for c in self.contacts.values()}
+        return {
+            "rungs_climbed": self.rungs_climbed,
+            "grasp_lost": self.grasp_lost,
+            "bound_violation_fraction": self.bound_ticks / max(self.ticks, 1),
+            "contact_forces": {
+                kind: {frame: {"min_N": low, "max_N": high, "bound_N": bounds[frame]} for frame, (low, high) in forces.items()}
+                for kind, forces in self._forces.items()
+            },
+        }
