@@ -213,7 +213,7 @@ class Climb(Behaviour):
         self._start_offset: tuple[np.ndarray, np.ndarray] | None = None
         self._sole_start = {s: float(robot.frame_placement(s).translation[2]) for s in SOLES}
         self._forces: dict[str, dict[str, list[float]]] = {}
-        self.rungs_climbed, self.grasp_lost = 0, False
+        self.rungs_climbed, self.grasp_lost, self._struck = 0, False, False
         self.bound_ticks = self.ticks = 0
 
     def _move(self, phase: Phase) -> tuple[LimbMove, str]:
@@ -261,12 +261,13 @@ class Climb(Behaviour):
         """Record the climb's metrics: the rungs both feet rose by, and each contact's force —
         simulated, and as the phase bounds it — per phase kind (see :meth:`metrics`)."""
         self.ticks += 1
-        rise = min(self.robot.frame_placement(s).translation[2] - self._sole_start[s] for s in SOLES)
-        spacing = self.ladder.rung_spacing
-        if all(self.contact_of[s] in phase.contacts for s in SOLES):
-            self.rungs_climbed = max(self.rungs_climbed, int(np.floor(rise / spacing + 0.1)))
-        kind = " ".join(phase.name.split()[:2])
         points = sim.contacts()
+        limbs = {sim.model.body(sim.model.site_bodyid[sim.model.site(f).id]).name for f in LIMB_FRAMES}
+        self._struck |= any(p.body not in limbs and p.other not in self.robot.frame_names for p in points)
+        rise = min(self.robot.frame_placement(s).translation[2] - self._sole_start[s] for s in SOLES)
+        if not self._struck and all(self.contact_of[s] in phase.contacts for s in SOLES):
+            self.rungs_climbed = max(self.rungs_climbed, int(np.floor(rise / self.ladder.rung_spacing + 0.1)))
+        kind = " ".join(phase.name.split()[:2])
         outside = False
         for name in phase.contacts:
             contact = self.contacts[name]
@@ -284,7 +285,8 @@ class Climb(Behaviour):
         self.bound_ticks += outside
 
     def metrics(self) -> dict:
-        """``rungs_climbed`` (rungs by which both feet rose, measured while both stood),
+        """``rungs_climbed`` (rungs by which both feet rose, measured while both stood and until
+        a body other than the feet and hands first struck the ladder or the ground),
         ``grasp_lost`` (a held grasp's simulated force passed ``HAND_FORCE`` outside its release
         and making: the hand would have slipped), ``bound_violation_fraction`` (ticks where a
         simulated grasp force component, or a sole's normal force, left the bounds the phase

@@ -296,7 +296,8 @@ class Metrics:
                 continue
             if isinstance(task, CoMTask):
                 self.errors["com"].append(float(np.linalg.norm(task.target - robot.com)))
-            elif isinstance(task, FrameTask) and name in self.behaviour.optional and task.frame in self.contact_frames:
+            elif (isinstance(task, FrameTask) and name in self.behaviour.optional and task.frame in self.contact_frames
+                  and {"x", "y", "z"} <= set(task.axes)):  # a sole's pitch task is not a swing
                 self.errors["swing"].append(float(np.linalg.norm(task.error(robot)[:3])))
         allowed = set(self.contact_bodies.values())
         if self.fell_at is None and (touching - allowed or self.com0[2] - robot.com[2] > FELL_COM_DROP):
