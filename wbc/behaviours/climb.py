@@ -40,6 +40,7 @@ from tasks.motion import CoMTask, FrameTask, PostureTask
 from wbc.behaviours.behaviour import Behaviour, Phase
 from wbc.behaviours.climb_stances import LIMB_FRAMES, Stance, StanceSolver
 from wbc.behaviours.gait import smooth
+from wbc.behaviours.runner import body_of
 
 CYCLE = (
     ("l_sole", Stance((0, 0), (3, 3)), Stance((1, 0), (3, 3))),
@@ -213,6 +214,8 @@ class Climb(Behaviour):
         self._start_offset: tuple[np.ndarray, np.ndarray] | None = None
         self._sole_start = {s: float(robot.frame_placement(s).translation[2]) for s in SOLES}
         self._forces: dict[str, dict[str, list[float]]] = {}
+        self._limb_bodies = {f: body_of(robot, f) for f in LIMB_FRAMES}
+        self._robot_bodies = set(robot.frame_names)
         self.rungs_climbed, self.grasp_lost, self._struck = 0, False, False
         self.bound_ticks = self.ticks = 0
 
@@ -261,9 +264,8 @@ class Climb(Behaviour):
         """Record the climb's metrics: the rungs both feet rose by, and each contact's force —
         simulated, and as the phase bounds it — per phase kind (see :meth:`metrics`)."""
         self.ticks += 1
-        points = sim.contacts()
-        limbs = {sim.model.body(sim.model.site_bodyid[sim.model.site(f).id]).name for f in LIMB_FRAMES}
-        self._struck |= any(p.body not in limbs and p.other not in self.robot.frame_names for p in points)
+        points = [p for p in sim.contacts() if p.other not in self._robot_bodies]  # with the scene
+        self._struck |= any(p.body not in self._limb_bodies.values() for p in points)
         rise = min(self.robot.frame_placement(s).translation[2] - self._sole_start[s] for s in SOLES)
         if not self._struck and all(self.contact_of[s] in phase.contacts for s in SOLES):
             self.rungs_climbed = max(self.rungs_climbed, int(np.floor(rise / self.ladder.rung_spacing + 0.1)))
@@ -276,12 +278,11 @@ class Climb(Behaviour):
                 bad = value > contact.f_max + BOUND_TOLERANCE
                 self.grasp_lost |= bad and name not in phase.releasing and name not in phase.making
             else:
-                body = sim.model.body(sim.model.site_bodyid[sim.model.site(contact.frame).id]).name
-                value = sum(float(p.force_world[2]) for p in points if p.body == body)
+                value = sum(float(p.force_world[2]) for p in points if p.body == self._limb_bodies[contact.frame])
                 bad = not contact.f_min - BOUND_TOLERANCE <= value <= contact.f_max + BOUND_TOLERANCE
             outside |= bad
-            low, high = self._forces.setdefault(kind, {}).setdefault(contact.frame, [np.inf, -np.inf])
-            self._forces[kind][contact.frame] = [min(low, value), max(high, value)]
+            seen = self._forces.setdefault(kind, {}).setdefault(contact.frame, [np.inf, -np.inf])
+            seen[:] = min(seen[0], value), max(seen[1], value)
         self.bound_ticks += outside
 
     def metrics(self) -> dict:
@@ -292,7 +293,7 @@ class Climb(Behaviour):
         simulated grasp force component, or a sole's normal force, left the bounds the phase
         gives it, by more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
         kind and contact, the least and largest simulated force, N, beside its bound)."""
-        bounds = {c.frame: [c.f_min, c.f_max] for c in self.contacts.values()}
+        bounds = {c.frame: [self._f_min[name], self._f_max[name]] for name, c in self.contacts.items()}
         return {
             "rungs_climbed": self.rungs_climbed,
             "grasp_lost": self.grasp_lost,

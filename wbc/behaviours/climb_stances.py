@@ -46,6 +46,8 @@ elbows and the knee and ankle limits bound as soon as a foot moved)."""
 
 LIMB_FRAMES = ("l_sole", "r_sole", "l_hand", "r_hand")
 """The frames a stance places, in :class:`Stance` order (feet, then hands)."""
+LIMB_BODIES = ("l_foot", "r_foot", "l_hand", "r_hand")
+"""The bodies those frames are on, in the same order."""
 
 
 @dataclass(frozen=True)
@@ -90,7 +92,7 @@ class StanceSolver:
             and frozenset((int(body[a]), int(body[b]))) not in excluded
         ]
         self._limb_geoms = {
-            limb: {g for g in self.robot_geoms if m.geom_bodyid[g] == m.body(limb).id} for limb in ("l_foot", "r_foot", "l_hand", "r_hand")
+            limb: {g for g in self.robot_geoms if m.geom_bodyid[g] == m.body(limb).id} for limb in LIMB_BODIES
         }
 
     def solve(self, stance: Stance, seed: np.ndarray | None = None, free: dict[str, np.ndarray] | None = None) -> np.ndarray:
@@ -102,7 +104,7 @@ class StanceSolver:
         target = places(stance, self.ladder) | {f: np.asarray(p, dtype=float) for f, p in free.items()}
         q0 = self._ik(stance, target) if seed is None else seed
         resting: dict[int, set[int]] = {}
-        for limb, frame, rung in zip(("l_foot", "r_foot", "l_hand", "r_hand"), LIMB_FRAMES, (*stance.feet, *stance.hands)):
+        for limb, frame, rung in zip(LIMB_BODIES, LIMB_FRAMES, (*stance.feet, *stance.hands)):
             if frame not in free:
                 resting.setdefault(self.rungs[rung], set()).update(self._limb_geoms[limb])
         k = self.robot.k
