@@ -128,6 +128,7 @@ class Robot:
         self._configurations: dict[str, np.ndarray] = {}
         self._frame_ids = self._unique_frame_ids()
         self._a0 = np.zeros(self.nv)
+        self._lower = np.tril_indices(self.nv, -1)
         self._updated = False
         self._jacobians: dict[int, np.ndarray] = {}
         self._drifts: dict[int, np.ndarray] = {}
@@ -236,7 +237,8 @@ class Robot:
         pin.computeJointJacobians(model, data)
         pin.updateFramePlacements(model, data)
         pin.crba(model, data, q)
-        data.M = np.triu(data.M) + np.triu(data.M, 1).T
+        M = data.M  # a view of Pinocchio's matrix: CRBA fills its upper triangle, mirrored here in place
+        M[self._lower] = M.T[self._lower]
         pin.nonLinearEffects(model, data, q, v)
         pin.computeGeneralizedGravity(model, data, q)
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, True)

@@ -12,7 +12,8 @@ Tasks compose into a priority stack with two operators (OpenSoT's "math of tasks
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -24,20 +25,33 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class TaskRows:
-    """One task's rows at this tick: ``J`` (m, nv), ``drift`` J̇q̇ (m,), ``desired`` f* (m,)."""
+    """One task's rows at this tick: ``J`` (m, nv), ``drift`` J̇q̇ (m,), ``desired`` f* (m,).
+
+    ``force`` maps a rigid contact's name to the rows' matrix (m, contact.dim) on that contact's
+    force f_c (contact frame, on the environment, (5.2)): the task then asks for
+    J q̈ + J̇q̇ + Σ F_c f_c = f*. Motion tasks have none; a contact-force task
+    (``tasks.internal_force``) has J = 0.
+    """
 
     name: str
     J: np.ndarray
     drift: np.ndarray
     desired: np.ndarray
+    force: Mapping[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def dim(self) -> int:
         return self.J.shape[0]
 
-    def residual(self, qdd: np.ndarray) -> np.ndarray:
-        """J q̈ + J̇q̇ − f* (m,): zero when the task is met."""
-        return self.J @ qdd + self.drift - self.desired
+    def residual(self, qdd: np.ndarray, forces: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+        """J q̈ + J̇q̇ + Σ F_c f_c − f* (m,): zero when the task is met (``forces`` by contact name,
+        needed when the task has force rows)."""
+        value = self.J @ qdd + self.drift - self.desired
+        if self.force:
+            if forces is None or set(self.force) - set(forces):
+                raise ValueError(f"task {self.name!r} acts on the forces of {sorted(self.force)}: give them in forces")
+            value = value + sum(F @ forces[name] for name, F in self.force.items())
+        return value
 
 
 class Task:

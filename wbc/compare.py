@@ -22,9 +22,10 @@ import pinocchio as pin
 import robots
 from tasks.contact import Contact
 from tasks.force import ContactForceTask
+from tasks.internal_force import InternalForceTask
 from tasks.pid_force import PIDForceController, PIDForceDesign
 from tasks.motion import CoMTask, FrameTask, PostureTask
-from tasks.stack import Stack
+from tasks.stack import Hierarchy, Level, Stack
 from wbc import bench_peers
 from wbc.controller import LEVEL_MET, Command, Controller
 from wbc.stacks import feet
@@ -94,6 +95,19 @@ def _humanoid_cop_limit(rng: np.random.Generator) -> Case:
     return case
 
 
+def _humanoid_internal_forces(rng: np.random.Generator) -> Case:
+    """Double support with the feet's internal forces (5.4.1's moment condition) as the second
+    level: the HQP meets it at its level, the closed form after the motion, in the internal-force
+    space. Both meet it and the same q̈; the closed form then shares the moment about the feet's
+    axis by the least torque, which here moves a CoP past its limit (the HQP holds it)."""
+    case = _humanoid_double_support(rng)
+    com, orientations, posture = case.stack.levels
+    internal = InternalForceTask(*case.stack.contacts)
+    case.stack = Stack(Hierarchy([com, Level([internal]), orientations, posture]), contacts=case.stack.contacts)
+    case.name = "humanoid-internal-forces"
+    return case
+
+
 def _humanoid_standing(rng: np.random.Generator) -> Case:
     """The standing stack with a posture of every joint (its last level cannot be met): the two
     back-ends differ there by design, and placo's DynamicsSolver gives a third opinion."""
@@ -147,6 +161,7 @@ CASES: dict[str, Callable[[np.random.Generator], Case]] = {
     "puma-hybrid-motion-force": _puma_hybrid,
     "humanoid-double-support": _humanoid_double_support,
     "humanoid-cop-limit": _humanoid_cop_limit,
+    "humanoid-internal-forces": _humanoid_internal_forces,
     "humanoid-standing": _humanoid_standing,
     "humanoid-single-support": _humanoid_single_support,
     "humanoid-ladder": _humanoid_ladder,

@@ -18,8 +18,10 @@ import threadpoolctl
 from robots import Robot
 from tasks.stack import Stack
 from wbc import formulation
-from wbc.analytic.priorities import TaskLevel
+from wbc.analytic.constrained import contact_force
+from wbc.analytic.internal_forces import ForceLevel, internal_force_tasks
 from wbc.analytic.pipeline import whole_body_control
+from wbc.analytic.priorities import TaskLevel
 from wbc.hqp import HierarchicalQP, LevelReport, stack_level_name
 
 LEVEL_MET = 1e-6
@@ -134,19 +136,33 @@ class Controller:
         return self._analytic(p)
 
     def _analytic(self, p: formulation.TickProblem) -> Command:
-        """The closed form of ``wbc.analytic.pipeline`` (Ch. 5, App. A–B)."""
+        """The closed form of ``wbc.analytic.pipeline`` (Ch. 5, App. A–B); levels acting on the
+        contact forces are realised after the motion levels in the internal-force space, which
+        leaves q̈ as it is (``wbc.analytic.internal_forces``, 5.4.1)."""
         start = time.perf_counter()
-        levels = [TaskLevel(*p.level_matrix(i)) for i in range(len(p.levels))]
+        force_rows = [p.level_force_matrix(i) for i in range(len(p.levels))]
+        motion = [i for i, F in enumerate(force_rows) if F is None]
+        levels = [TaskLevel(*p.level_matrix(i)) for i in motion]
         solution = whole_body_control(p.A, p.b, p.g, p.Jc, p.Jc_drift, p.S, levels, A_inv=self.robot.A_inv)
+        gamma, f_c = solution.gamma_k, solution.f_c
+        residuals = {i: float(np.linalg.norm(r)) for i, r in zip(motion, solution.task_residuals)}
+        forced = [i for i, F in enumerate(force_rows) if F is not None]
+        if forced:
+            force_levels = [ForceLevel(force_rows[i], *p.level_matrix(i)[1:]) for i in forced]
+            extra, force_residuals = internal_force_tasks(
+                solution.internal.u2, solution.contact.Jbar_c.T @ p.S.T, f_c, force_levels
+            )
+            gamma = gamma + extra
+            f_c = contact_force(solution.contact, p.S.T @ gamma)
+            residuals.update((i, float(np.linalg.norm(r))) for i, r in zip(forced, force_residuals))
         elapsed = time.perf_counter() - start
         reports = [
-            LevelReport(stack_level_name(self.stack, i), float(np.linalg.norm(r)), "closed-form", elapsed)
-            for i, r in enumerate(solution.task_residuals)
+            LevelReport(stack_level_name(self.stack, i), residuals[i], "closed-form", elapsed) for i in range(len(p.levels))
         ]
-        forces = {c.name: solution.f_c[s] for c, s in zip(p.contacts, p.contact_slices.values())}
-        unmet = self._levels_unreachable(solution, reports, levels)
-        warning = "; ".join(w for w in (self._limits_broken(solution.gamma_k), unmet) if w)
-        return Command(solution.gamma_k, solution.qdd, forces, reports, warning=warning)
+        forces = {c.name: f_c[s] for c, s in zip(p.contacts, p.contact_slices.values())}
+        unmet = self._levels_unreachable(solution, [reports[i] for i in motion], levels)
+        warning = "; ".join(w for w in (self._limits_broken(gamma), unmet) if w)
+        return Command(gamma, solution.qdd, forces, reports, warning=warning)
 
     def _limits_broken(self, tau: np.ndarray) -> str:
         """The closed form holds no inequality: name the torque limits its command breaks (the

@@ -57,6 +57,20 @@ class TickProblem:
         J = np.vstack([r.J for r in rows]) * w[:, None]
         return J, np.concatenate([r.drift for r in rows]) * w, np.concatenate([r.desired for r in rows]) * w
 
+    def level_force_matrix(self, i: int) -> np.ndarray | None:
+        """Level i's rows on the rigid contacts' forces f_c (m, nf), scaled by √weight as in
+        :meth:`level_matrix`; None if no task of the level acts on a force."""
+        rows = self.levels[i]
+        if not any(r.force for r in rows):
+            return None
+        F = np.zeros((sum(r.dim for r in rows), self.nf))
+        start = 0
+        for r in rows:
+            for name, block in r.force.items():
+                F[start : start + r.dim, self.contact_slices[name]] = block
+            start += r.dim
+        return F * np.sqrt(self.weights[i])[:, None]
+
     @cached_property
     def torque_map(self) -> np.ndarray:
         """S [A  J_cᵀ] (k, nv + m_c): Γᵏ = torque_map · (q̈, f_c) + torque_offset (5.2)."""
@@ -125,5 +139,13 @@ def build(
         start += c.dim
     Jc = np.vstack([c.jacobian(robot) for c in rigid]) if rigid else np.zeros((0, robot.nv))
     drift = np.concatenate([c.drift(robot) - c.stabilisation(robot) for c in rigid]) if rigid else np.zeros(0)
+    for rows in levels:
+        for r in rows:
+            unheld = sorted(set(r.force) - set(slices))
+            if unheld:
+                raise ValueError(
+                    f"task {r.name!r} acts on the forces of {unheld}, which the stack does not hold as rigid contacts "
+                    f"(held: {sorted(slices)})"
+                )
     weights = [np.concatenate([np.full(r.dim, t.weight) for r, t in zip(rows, level.tasks)]) for rows, level in zip(levels, stack.levels)]
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)

@@ -51,7 +51,7 @@ def test_experiment_force_steps_quick_json(capsys, tmp_path):
 def test_compare_ends_with_a_summary_line(capsys):
     assert main(["compare"]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
-    assert last.startswith("6 cases, 17 states: where every level is met and no inequality is active")
+    assert last.startswith("7 cases, 20 states: where every level is met and no inequality is active")
     agreement = float(last.split("max|Δτ|/|τ| ")[1].split(";")[0])
     assert agreement < 1e-12
 

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 import robots
 from tasks.contact import Contact
+from tasks.internal_force import InternalForceTask
 from tasks.limits import TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from tasks.stack import Stack
@@ -36,6 +37,7 @@ def _stack(robot, kind: int, mu: float, f_max: float, scale: float) -> Stack:
         (FrameTask("l_sole") / CoMTask() / PostureTask(), feet),
         (CoMTask() / PostureTask(), []),
         ((FrameTask("r_sole") + CoMTask()) / PostureTask(), feet[:1]),
+        (CoMTask() / InternalForceTask(*feet) / PostureTask(), feet),
     ]
     hierarchy, contacts = stacks[kind % len(stacks)]
     return Stack(hierarchy, contacts=contacts, limits=limits)

@@ -109,3 +109,35 @@ def test_the_standing_push_limits_front_and_side(capsys):
     assert main(["demo", "stand", "--find-limit", "--json"]) == 0
     limits = _strict(capsys.readouterr().out)["push_limit_N"]
     assert limits["x"] >= 100 and limits["y"] >= 100
+
+
+def test_a_push_from_behind_leaves_the_torques_smooth_and_the_cop_inside(capsys):
+    """100 N from behind: before the feet's internal forces had a task, the torques stepped by
+    312 N·m between ticks and the simulated CoP reached a sole's edge on 5 % of loaded ticks."""
+    assert main(["demo", "stand", "--push", "100", "--json"]) == 0
+    result = _strict(capsys.readouterr().out)
+    assert not result["fell"] and result["torque_jump_max"] < 20.0 and result["cone_violation_fraction"] <= 0.01
+
+
+@pytest.mark.slow
+def test_push_recovery_is_monotone_from_60_to_150_n(capsys):
+    deviations = []
+    for force in range(60, 160, 10):
+        assert main(["demo", "stand", "--push", str(force), "--json"]) == 0
+        result = _strict(capsys.readouterr().out)
+        assert not result["fell"], force
+        deviations.append(result["com_error_max_m"])
+    assert all(a < b for a, b in zip(deviations, deviations[1:])), deviations
+
+
+@pytest.mark.slow
+def test_two_runs_of_a_falling_stand_print_identical_metrics():
+    def metrics() -> dict:
+        command = [sys.executable, "-m", "wbc.cli", "demo", "stand", "--push", "1000", "--json"]
+        done = subprocess.run(command, capture_output=True, text=True, check=False)
+        assert done.returncode == 1  # the CLI's exit status for a fall
+        result = _strict(done.stdout)
+        return {k: v for k, v in result.items() if k not in ("tick_ms", "real_time_factor")}
+
+    first, second = metrics(), metrics()
+    assert first["fell"] and first == second

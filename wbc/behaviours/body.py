@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from robots import Robot
 from tasks.contact import Contact
+from tasks.internal_force import InternalForceTask
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from wbc.stacks import feet, frames_of
 
@@ -27,6 +28,19 @@ ARM_WEIGHT = 0.1
 the arms against their torque limits to cancel the legs' angular momentum (measured on the demo
 walk, ``run(Walk(robot))`` with this constant at 1e-6: 94 ticks with a torque at its limit, the
 largest torque step 161 N·m; at 0.1: none, and 5.6 N·m)."""
+
+INTERNAL_WEIGHT = 1e-4
+"""Weight of the feet's internal forces (``tasks.internal_force``, N·m and N) beside the
+orientations (rad/s²) in double support. Without them, a level the push makes unreachable drives
+the internal forces to a vertex of the friction and CoP polytope, and the vertex flips between
+ticks (measured, ``wbc demo stand --push 100 --json`` before them: torque steps of 312 N·m, the
+feet's lateral forces jumping between ±196 N, the simulated CoP on the sole's edge on 5 % of
+loaded ticks). As a level of their own below the CoM they remove that (1.0 N·m) but take the
+feet's moments from the orientations: the largest side push survived fell from 300 N to 230 N.
+Beside the orientations, measured with ``run(Stand(robot), pushes=[Push(1.0, (F, 0, 0))])``
+and this constant changed, the step at F = 100 N: 312.6 N·m at 1e-6, 2.6 at 1e-4, 1.0 at 1e-2;
+a 300 N push from behind: stood at 1e-6 and 1e-4, fell at 1e-2; 300 N from the side: stood at
+all three."""
 
 
 def yaw_rotation(angle: float) -> np.ndarray:
@@ -68,6 +82,7 @@ class HumanoidTasks:
         }
         # The whole soles: the contacts' CoP regions are ``wbc.stacks.SUPPORT`` of them.
         self.surfaces = {self.contacts[side].name: sole.size for side, sole in frames.soles.items()}
+        self.internal = InternalForceTask(self.contacts["left"], self.contacts["right"], weight=INTERNAL_WEIGHT)
 
     def face(self, heading: float, rate: float = 0.0) -> None:
         """Turn the hip, chest and head references to ``heading`` rad, turning at ``rate`` rad/s."""

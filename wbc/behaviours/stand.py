@@ -1,5 +1,6 @@
 """Standing on two feet (Ch. 5.4.1): the CoM, then the hip, chest and head orientations with the
-arms, then the posture, on both soles; pushes come from the runner (``wbc.behaviours.Push``)."""
+arms and, lightly, the feet's internal forces (5.4.1's moment condition), then the posture, on
+both soles; pushes come from the runner (``wbc.behaviours.Push``)."""
 
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ class Stand(Behaviour):
         both = tuple(c.name for c in body.contacts.values())
         super().__init__(
             robot, q0, list(body.contacts.values()),
-            [[body.com], [*body.orientations, body.arms], [body.posture]],
+            [[body.com], [*body.orientations, body.arms, body.internal], [body.posture]],
             [Phase("stand", duration, both)], surfaces=body.surfaces,
         )
 

@@ -1,12 +1,15 @@
 """The stack as a strict hierarchy of QPs (a cascade), solved by ProxQP each tick.
 
 Decision variables x = (q̈, f_c): joint accelerations (nv) and the rigid contacts' forces on the
-environment (m_c). Torques follow from (5.2): Γᵏ = S (A q̈ + b + g + J_cᵀ f_c). Level 0 is hard
+environment (m_c); a level's rows may act on both (a contact-force task, ``tasks.internal_force``).
+Torques follow from (5.2): Γᵏ = S (A q̈ + b + g + J_cᵀ f_c). Level 0 is hard
 (``wbc.hqp.constraints``); levels 1…N are the user's, level i solving
 
-    min ½‖J_i q̈ + J̇_i q̇ − f_i*‖²   s.t. level 0 and J_j q̈ = J_j q̈_j*  for every j < i,
+    min ½‖J_i q̈ + F_i f_c + J̇_i q̇ − f_i*‖²   s.t. level 0 and J_j q̈ + F_j f_c = (its value at
+                                              the optimum of level j)  for every j < i,
 
-so each level keeps the task accelerations the levels above reached (their optimal residuals).
+(F_i = 0 but for contact-force tasks), so each level keeps the task accelerations the levels
+above reached (their optimal residuals).
 Then two regularisation levels make the solution unique as the analytic back-end does
 (``wbc.analytic.pipeline``): the acceleration energy ½ (q̈ − q̈₀)ᵀ A (q̈ − q̈₀), q̈₀ the
 contact-consistent motion under zero torque (5.34–5.37), then, with q̈ fixed, the torque norm
@@ -20,7 +23,8 @@ of the whole body), so that every variable has one scale. A level's unconstraine
 step is tried first; if it breaks an inequality, the stage is solved exactly on a guessed active
 set and certified by its KKT conditions (``wbc.hqp.certificate``): the active set this stage had
 at the previous tick (in a closed loop it rarely changes), then the chosen QP solver's, refined
-by primal active-set iterations. A level reports ``solved`` only with such a certificate;
+by primal active-set iterations and re-solved on its active set from the stage's start, so that
+the solver's rounding never reaches the command (``_canonical``). A level reports ``solved`` only with such a certificate;
 otherwise the fallback solver is tried (quadprog where installed, else DAQP) and, failing that,
 the level says what it is (``suboptimal``,
 ``failed``) and ``Command.warning`` says which level, by how much and what was done. After the last stage every hard row is checked at the
@@ -113,7 +117,8 @@ class HierarchicalQP:
         minimises ‖Λ_j r_j‖, the least squares in task-force space of App. A (Λ_j of (5.24)),
         which is what the analytic back-end realises; "euclidean" (the default) minimises ‖r_j‖.
         A level is always solved first in the Euclidean metric (well conditioned); only if it
-        is not met, and the metric is "task-inertia", is it solved again in that metric."""
+        is not met, and the metric is "task-inertia", is it solved again in that metric (a level
+        with contact-force rows, which have no task inertia, stays Euclidean)."""
         if level_metric not in LEVEL_METRICS:
             raise ValueError(f"level_metric must be one of {LEVEL_METRICS}, got {level_metric!r}")
         self.level_metric = level_metric
@@ -145,11 +150,12 @@ class HierarchicalQP:
             start = time.perf_counter()
             name = stack_level_name(stack, i)
             J, drift, desired = p.level_matrix(i)
-            Jx = np.hstack([J, np.zeros((J.shape[0], nf))])
-            x, Z = self._x, self._Z  # task rows have no force columns: unchanged by the scaling
+            F = p.level_force_matrix(i)
+            Jx = np.hstack([J, np.zeros((J.shape[0], nf)) if F is None else F * p.robot.mass])  # over x̃
+            x, Z = self._x, self._Z
             stage = self._stage(i, name, Jx, drift - desired)
-            residual = float(np.linalg.norm(J @ self._x[:nv] + drift - desired))
-            if metric is not None and residual > MET * (1.0 + np.linalg.norm(desired)):
+            residual = float(np.linalg.norm(Jx @ self._x + drift - desired))
+            if metric is not None and F is None and residual > MET * (1.0 + np.linalg.norm(desired)):
                 # The level cannot be met: redo it as least squares in task-force space (App. A).
                 self._x, self._Z = x, Z
                 Lambda = metric.inertia(J)
@@ -228,6 +234,7 @@ class HierarchicalQP:
             if not certificate.ok and certificate.violation <= REFINE_FROM:
                 z, certificate, iterations = refine(M_qp, r_qp, C, l, u, z)
                 words += f", refined in {iterations} active-set iterations"
+            z, certificate = _canonical(M_qp, r_qp, C, l, u, z, certificate)
             tried.append(f"{words}: KKT violation {certificate.violation:.1e}, stationarity {certificate.stationarity:.1e}")
             if certificate.ok:
                 if solver == self.qp.name:
@@ -318,6 +325,26 @@ def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, 
     H = Mz.T @ Mz
     size = float(np.linalg.norm(H))
     return H / size + TIKHONOV * np.eye(k), Mz.T @ rz / size
+
+
+def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[np.ndarray, Certificate]:
+    """The optimum on z's active set nearest the stage's start (z = 0), with its certificate, if
+    it certifies, or if z did not and it is feasible and about as stationary; else z.
+
+    Where the stage's optimum is not unique, the point the solver and the refinement reach
+    depends on the solver's iterate, which is not repeatable: ProxQP's rounding depends on where
+    its arrays lie in memory (measured: one stage QP solved 20 times in one process, fresh
+    workspaces, gave points up to 1.8e-7 apart; two runs of the same push demo fell 1 ms apart).
+    Its active set is repeatable, and so is this point."""
+    Cz = C @ z
+    upper = u - Cz <= CERTIFIED_SLACK
+    lower = (Cz - l <= CERTIFIED_SLACK) & ~upper
+    candidate, found = polish(M, r, C, l, u, np.zeros(z.shape[0]), [(upper, lower)])
+    if found.ok:
+        return candidate, found
+    if not certificate.ok and found.violation <= FEASIBILITY and found.stationarity <= 10.0 * certificate.stationarity:
+        return candidate, found
+    return z, certificate
 
 
 def _feasible(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray) -> bool:

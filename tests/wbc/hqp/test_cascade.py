@@ -123,3 +123,22 @@ def test_a_com_task_with_no_contact_reports_its_broken_torque_limits(load_robot)
     command = Controller(robot, Stack(CoMTask() / PostureTask(), limits=[TorqueLimits(scale=1e-3)])).tick(q, np.ones(robot.nv))
     assert np.all(np.abs(command.tau) <= 1e-3 * robot.limits.tau_max + 1e-6) or "torque:" in command.warning
     assert np.all(np.isfinite(command.tau))
+
+
+def test_a_solver_s_rounding_does_not_reach_the_command(binding, monkeypatch):
+    """ProxQP's iterate is not bit-for-bit repeatable from process to process; the command must
+    be: the same QPs answered with points 1e-9 apart give identical torques."""
+    case, (q, v) = binding
+    solve = qp_module.QPSolver.solve
+    rng = np.random.default_rng(3)
+
+    def noisy(self, stage, H, g, C, l, u):
+        result = solve(self, stage, H, g, C, l, u)
+        return QPResult(result.z + 1e-9 * rng.normal(size=result.z.shape), result.dual, result.ok, result.status)
+
+    monkeypatch.setattr(qp_module.QPSolver, "solve", noisy)
+    commands = [Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v) for _ in range(3)]
+    assert commands[0].active
+    for command in commands[1:]:
+        np.testing.assert_array_equal(command.tau, commands[0].tau)
+        assert [lv.detail for lv in command.levels] == [lv.detail for lv in commands[0].levels]

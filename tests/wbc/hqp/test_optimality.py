@@ -7,7 +7,8 @@ and the stage's semidefinite Hessian is handled by proximal-point iterations
 min f(z) + ε/2 ‖z − z_k‖², which converge to an exact minimiser of f (no bias from ε).
 
 States: ≥ 200 random states where inequalities bind — double support on the real soles (μ 0.8,
-yaw, CoP) with torque limits, single support with a swing foot, the ladder with four contacts;
+yaw, CoP) with torque limits, the same with a level on the feet's internal forces (a task on the
+contact forces), single support with a swing foot, the ladder with four contacts;
 full and upper-body postures; CoM targets far enough to push the CoP to the sole's edge.
 """
 
@@ -24,6 +25,7 @@ import quadprog
 import robots
 
 from tasks.contact import Contact
+from tasks.internal_force import InternalForceTask
 from tasks.limits import TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from tasks.stack import Stack
@@ -117,7 +119,7 @@ def reference_cascade(p, stack, held=None):
     """The level residuals of the lexicographic optimum (levels 1…N). With ``held`` (an x of
     ours), level i is solved with the levels above held at *their values in held*: the optimum
     each of our levels could reach given what our levels above reached."""
-    nv, nf = p.nv, p.nf
+    nf = p.nf
     E, e, C, lo, hi = reference_rows(p, stack)
     slack = 1e-11
     if held is not None:  # our rows may be met only to our tolerance: loosen by as much
@@ -126,7 +128,8 @@ def reference_cascade(p, stack, held=None):
     residuals = []
     for i in range(len(p.levels)):
         J, drift, desired = p.level_matrix(i)
-        M = np.hstack([J, np.zeros((J.shape[0], nf))])
+        F = p.level_force_matrix(i)
+        M = np.hstack([J, np.zeros((J.shape[0], nf)) if F is None else F])
         for widen in (1.0, 10.0, 100.0):  # quadprog may find the held values inconsistent at first
             try:
                 x = reference_level(E, e, C, lo, hi, M, drift - desired, slack=slack * widen)
@@ -134,7 +137,7 @@ def reference_cascade(p, stack, held=None):
             except ValueError:
                 if held is None or widen == 100.0:
                     raise
-        residuals.append(float(np.linalg.norm(J @ x[:nv] + drift - desired)))
+        residuals.append(float(np.linalg.norm(M @ x + drift - desired)))
         E, e = np.vstack([E, M]), np.concatenate([e, M @ (x if held is None else held)])
     return residuals, (C, lo, hi, x)
 
@@ -155,9 +158,10 @@ def _orientation(frame, name, rng):
 
 
 def random_case(robot, rng, kind, reach=0.15):
-    """A stack and a state (q, v) of ``kind`` (double, single, ladder), the CoM target up to
-    ``reach`` (m) away horizontally."""
-    q0 = robot.configuration({"double": "stand", "single": "single_support", "ladder": "ladder"}[kind])
+    """A stack and a state (q, v) of ``kind`` (double, single, ladder, internal: double support
+    with the feet's internal forces as the second level), the CoM target up to ``reach`` (m) away
+    horizontally."""
+    q0 = robot.configuration({"double": "stand", "internal": "stand", "single": "single_support", "ladder": "ladder"}[kind])
     q = pin.integrate(robot.model, q0, 0.02 * rng.normal(size=robot.nv))
     robot.update(q, np.zeros(robot.nv))
     if kind == "ladder":
@@ -165,7 +169,7 @@ def random_case(robot, rng, kind, reach=0.15):
         contacts = [Contact(f, "plane", mu=0.8, size=SOLE) for f in ("l_sole", "r_sole")]
         contacts += [Contact(h, "point", rotation=flip, grasp=True, f_max=float(rng.uniform(50, 300))) for h in ("l_hand", "r_hand")]
     else:
-        feet = ("l_sole", "r_sole") if kind == "double" else ("l_sole",)
+        feet = ("l_sole",) if kind == "single" else ("l_sole", "r_sole")
         contacts = [Contact(f, "plane", mu=0.8, mu_moment=0.02, size=SOLE) for f in feet]
     offset = rng.uniform([-reach, -reach, -0.05], [reach, reach, 0.03])
     com = CoMTask(robot.com + offset, kp=float(rng.uniform(40, 300)), kd=15.0)
@@ -176,6 +180,8 @@ def random_case(robot, rng, kind, reach=0.15):
         target.translation += rng.uniform(-0.05, 0.05, 3)
         swing = FrameTask("r_sole", target, kp=float(rng.uniform(50, 300)), kd=20.0, name="swing")
         hierarchy = (swing + com) / (chest + hip) / posture
+    elif kind == "internal":
+        hierarchy = com / InternalForceTask(*contacts) / (chest + hip) / posture
     else:
         hierarchy = com / (chest + hip) / posture
     stack = Stack(hierarchy, contacts=contacts, limits=[TorqueLimits(scale=float(rng.uniform(0.3, 1.0)))])
@@ -189,9 +195,9 @@ def binding_states(robot, n, seed, reach=0.15):
     """n (kind, stack, q, v, reference residuals, reference rows) where inequalities bind."""
     rng = np.random.default_rng(seed)
     out = []
-    kinds = ("double", "single", "ladder")
+    kinds = ("double", "single", "ladder", "internal")
     while len(out) < n:
-        kind = kinds[len(out) % 3]
+        kind = kinds[len(out) % len(kinds)]
         stack, q, v = random_case(robot, rng, kind, reach)
         robot.update(q, v)
         p = formulation.build(robot, copy.deepcopy(stack))
