@@ -40,7 +40,9 @@ feet's moments from the orientations: the largest side push survived fell from 3
 Beside the orientations, measured with ``run(Stand(robot), pushes=[Push(1.0, (F, 0, 0))])``
 and this constant changed, the step at F = 100 N: 312.6 N·m at 1e-6, 2.6 at 1e-4, 1.0 at 1e-2;
 a 300 N push from behind: stood at 1e-6 and 1e-4, fell at 1e-2; 300 N from the side: stood at
-all three."""
+all three. The jump holds it in its first level, which the landing cannot meet (``wbc demo jump
+--json``: landing steps 447 N·m before, at most 112 after; at 1e-3, the same steps and 333 ticks
+with a torque at its limit instead of 293)."""
 
 
 def yaw_rotation(angle: float) -> np.ndarray:

@@ -77,28 +77,31 @@ class Jump(Behaviour):
         self.thrust = quintic((self.top - squat, 0.0, 0.0), (self.takeoff_height, takeoff_speed, -GRAVITY), thrust_time)
         both = tuple(c.name for c in body.contacts.values())
         soles = tuple(t.name for t in body.soles.values())
+        internal = body.internal.name
         feet_bodies = frozenset({"l_foot", "r_foot"})
 
         def landed(sensed: Sensed) -> bool:
             return bool(sensed.touching & feet_bodies)
 
         phases = [
-            Phase("stand", 0.5, both, tasks=("com",)),
-            Phase("squat", squat_time, both, tasks=("com",)),
-            Phase("thrust", thrust_time, both, tasks=("com",)),
+            Phase("stand", 0.5, both, tasks=("com", internal)),
+            Phase("squat", squat_time, both, tasks=("com", internal)),
+            Phase("thrust", thrust_time, both, tasks=("com", internal)),
             Phase("flight", 0.6, (), tasks=soles, ends_when=landed, earliest=0.05),
-            Phase("landing", 0.6, both, tasks=("com",), making=both),
-            Phase("standing", stand_time, both, tasks=("com",)),
+            Phase("landing", 0.6, both, tasks=("com", internal), making=both),
+            Phase("standing", stand_time, both, tasks=("com", internal)),
         ]
         weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
         # The hip's orientation beside the CoM and the soles: in the air the angular momentum is
         # conserved, and drawing the legs up below the orientation level pitched the trunk 0.36
-        # rad forward by landing; it then folded at the hips (measured, ``wbc demo jump``).
+        # rad forward by landing; it then folded at the hips (measured, ``wbc demo jump``). The
+        # feet's internal forces sit there too, on both feet: the landing cannot meet that level,
+        # which otherwise spent them at flipping vertices (``body.INTERNAL_WEIGHT``).
         hip, *others = body.orientations
         super().__init__(
             robot, q0, list(body.contacts.values()),
-            [[body.com, hip, *body.soles.values()], [*others, body.arms], [body.posture]],
-            phases, optional=["com", *soles], ramp=0.1, ramp_force=2.5 * weight, surfaces=body.surfaces,
+            [[body.com, hip, *body.soles.values(), body.internal], [*others, body.arms], [body.posture]],
+            phases, optional=["com", internal, *soles], ramp=0.1, ramp_force=2.5 * weight, surfaces=body.surfaces,
         )
         self._touchdown: float | None = None  # the CoM height (m) when the soles landed
 

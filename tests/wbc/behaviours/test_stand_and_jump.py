@@ -31,6 +31,7 @@ def test_the_jump_leaves_the_ground_lands_and_stands(robot):
     result = run(Jump(robot))
     assert result["fell"] is False
     assert result["jump_height_m"] >= 0.08
+    assert result["torque_jump_max"] < 250.0  # 447 N·m at landing before the feet's internal forces had a task
     assert result["phase_overruns"] == []
     assert result["simulated_s"] >= 2.0 + 2.0  # landing, then 2 s standing
 
