@@ -98,8 +98,9 @@ def _humanoid_cop_limit(rng: np.random.Generator) -> Case:
 def _humanoid_internal_forces(rng: np.random.Generator) -> Case:
     """Double support with the feet's internal forces (5.4.1's moment condition) as the second
     level: the HQP meets it at its level, the closed form after the motion, in the internal-force
-    space. Both meet it and the same q̈; the closed form then shares the moment about the feet's
-    axis by the least torque, which here moves a CoP past its limit (the HQP holds it)."""
+    space. Both meet it; the closed form then shares the moment about the feet's axis by the least
+    torque, which here moves a CoP past its limit. The HQP holds the limit, with the same q̈ where
+    it still meets every level."""
     case = _humanoid_double_support(rng)
     com, orientations, posture = case.stack.levels
     internal = InternalForceTask(*case.stack.contacts)
