@@ -66,7 +66,10 @@ class InternalForceTask(Task):
     def axes(self, robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World unit vectors (3,): the horizontal perpendicular to the line joining the contacts,
         their mean normal, and the joining direction ê from a to b."""
-        normal = self.a.orientation(robot)[:, 2] + self.b.orientation(robot)[:, 2]
+        return self._axes(robot, self.a.orientation(robot), self.b.orientation(robot))
+
+    def _axes(self, robot: Robot, Ra: np.ndarray, Rb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        normal = Ra[:, 2] + Rb[:, 2]
         joining = robot.frame_placement(self.b.frame).translation - robot.frame_placement(self.a.frame).translation
         across = np.cross(normal, joining)
         if np.linalg.norm(normal) < 1e-6 or np.linalg.norm(across) < 1e-6 * np.linalg.norm(normal):
@@ -78,10 +81,11 @@ class InternalForceTask(Task):
         return across / np.linalg.norm(across), normal, joining / np.linalg.norm(joining)
 
     def rows(self, robot: Robot) -> TaskRows:
-        across, normal, joining = self.axes(robot)
+        rotations = (self.a.orientation(robot), self.b.orientation(robot))
+        across, normal, joining = self._axes(robot, *rotations)
         force = {}
-        for k, (contact, half) in enumerate(((self.a, 0.5), (self.b, -0.5))):
-            Rt = contact.orientation(robot).T  # a world vector v's component along e is (Rᵀe)·v_local
+        for k, (contact, R, half) in enumerate(((self.a, rotations[0], 0.5), (self.b, rotations[1], -0.5))):
+            Rt = R.T  # a world vector v's component along e is (Rᵀe)·v_local
             block = np.zeros((DIM, 6))
             block[2 * k, 3:] = Rt @ across
             block[2 * k + 1, 3:] = Rt @ normal

@@ -59,13 +59,20 @@ class TickProblem:
 
     def level_force_matrix(self, i: int) -> np.ndarray | None:
         """Level i's rows on the rigid contacts' forces f_c (m, nf), scaled by √weight as in
-        :meth:`level_matrix`; None if no task of the level acts on a force."""
+        :meth:`level_matrix`; None if no task of the level acts on a force. ``ValueError`` if a
+        task acts on a contact the stack does not hold."""
         rows = self.levels[i]
         if not any(r.force for r in rows):
             return None
         F = np.zeros((sum(r.dim for r in rows), self.nf))
         start = 0
         for r in rows:
+            unheld = sorted(set(r.force) - set(self.contact_slices))
+            if unheld:
+                raise ValueError(
+                    f"task {r.name!r} acts on the forces of {unheld}, which the stack does not hold as rigid contacts "
+                    f"(held: {sorted(self.contact_slices)})"
+                )
             for name, block in r.force.items():
                 F[start : start + r.dim, self.contact_slices[name]] = block
             start += r.dim
@@ -139,13 +146,5 @@ def build(
         start += c.dim
     Jc = np.vstack([c.jacobian(robot) for c in rigid]) if rigid else np.zeros((0, robot.nv))
     drift = np.concatenate([c.drift(robot) - c.stabilisation(robot) for c in rigid]) if rigid else np.zeros(0)
-    for rows in levels:
-        for r in rows:
-            unheld = sorted(set(r.force) - set(slices))
-            if unheld:
-                raise ValueError(
-                    f"task {r.name!r} acts on the forces of {unheld}, which the stack does not hold as rigid contacts "
-                    f"(held: {sorted(slices)})"
-                )
     weights = [np.concatenate([np.full(r.dim, t.weight) for r, t in zip(rows, level.tasks)]) for rows, level in zip(levels, stack.levels)]
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)

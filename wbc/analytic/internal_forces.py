@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.analytic.linalg import Array, pinv, resolve_rtol
+from wbc.analytic.linalg import Array, resolve_rtol
 
 
 @dataclass(frozen=True)
@@ -49,10 +49,9 @@ def internal_force_tasks(
             break
         M = level.F @ G @ basis
         r = level.F @ (f_c + G @ alpha) + level.drift - level.desired
-        M_pinv, _ = pinv(M, threshold, reference=max(1.0, float(np.abs(M).max(initial=0.0))))
-        alpha = alpha - basis @ (M_pinv @ r)
-        _, s, Vt = np.linalg.svd(M, full_matrices=True)
+        U, s, Vt = np.linalg.svd(M, full_matrices=True)  # one SVD: the least-norm step and the null space
         rank = int(np.sum(s > threshold * max(1.0, float(s[0]) if s.size else 0.0)))
+        alpha = alpha - basis @ (Vt[:rank].T @ ((U[:, :rank].T @ r) / s[:rank]))
         basis = basis @ Vt[rank:].T
     f_new = f_c + G @ alpha
     residuals = [level.F @ f_new + level.drift - level.desired for level in levels]

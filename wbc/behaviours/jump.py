@@ -78,18 +78,19 @@ class Jump(Behaviour):
         both = tuple(c.name for c in body.contacts.values())
         soles = tuple(t.name for t in body.soles.values())
         internal = body.internal.name
+        on_both = ("com", internal)  # the tasks of every phase on both feet
         feet_bodies = frozenset({"l_foot", "r_foot"})
 
         def landed(sensed: Sensed) -> bool:
             return bool(sensed.touching & feet_bodies)
 
         phases = [
-            Phase("stand", 0.5, both, tasks=("com", internal)),
-            Phase("squat", squat_time, both, tasks=("com", internal)),
-            Phase("thrust", thrust_time, both, tasks=("com", internal)),
+            Phase("stand", 0.5, both, tasks=on_both),
+            Phase("squat", squat_time, both, tasks=on_both),
+            Phase("thrust", thrust_time, both, tasks=on_both),
             Phase("flight", 0.6, (), tasks=soles, ends_when=landed, earliest=0.05),
-            Phase("landing", 0.6, both, tasks=("com", internal), making=both),
-            Phase("standing", stand_time, both, tasks=("com", internal)),
+            Phase("landing", 0.6, both, tasks=on_both, making=both),
+            Phase("standing", stand_time, both, tasks=on_both),
         ]
         weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
         # The hip's orientation beside the CoM and the soles: in the air the angular momentum is

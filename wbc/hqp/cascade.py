@@ -151,7 +151,7 @@ class HierarchicalQP:
             name = stack_level_name(stack, i)
             J, drift, desired = p.level_matrix(i)
             F = p.level_force_matrix(i)
-            Jx = np.hstack([J, np.zeros((J.shape[0], nf)) if F is None else F * p.robot.mass])  # over x̃
+            Jx = np.hstack([J, np.zeros((J.shape[0], nf)) if F is None else F * d[nv:]])  # over x̃
             x, Z = self._x, self._Z
             stage = self._stage(i, name, Jx, drift - desired)
             residual = float(np.linalg.norm(Jx @ self._x + drift - desired))
