@@ -18,6 +18,7 @@ update).
 from __future__ import annotations
 
 import difflib
+import math
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -57,7 +58,7 @@ def checked_vector(name: str, x: np.ndarray, size: int) -> np.ndarray:
     x = np.asarray(x, dtype=float)
     if x.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {x.shape}")
-    if not np.all(np.isfinite(x)):
+    if not np.isfinite(x).all():
         bad = np.flatnonzero(~np.isfinite(x)).tolist()
         raise ValueError(f"{name} has non-finite entries at indices {bad}")
     return x
@@ -127,7 +128,6 @@ class Robot:
         self._solvers = dict(configurations or {})
         self._configurations: dict[str, np.ndarray] = {}
         self._frame_ids = self._unique_frame_ids()
-        self._a0 = np.zeros(self.nv)
         self._lower = np.tril_indices(self.nv, -1)
         self._updated = False
         self._jacobians: dict[int, np.ndarray] = {}
@@ -217,33 +217,29 @@ class Robot:
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Compute this tick's rigid-body quantities at state (q, v) in Pinocchio's layout.
 
-        One pass of each Pinocchio algorithm: kinematics with zero acceleration (so that frame
-        and CoM accelerations are the drifts J̇q̇), the joint-space inertia ``A`` (CRBA, armature
-        included), nonlinear effects ``b + g`` and gravity ``g``, joint Jacobians, frame placements,
-        the CoM, its Jacobian and its drift. Raises ``ValueError`` for a wrong size or a non-finite
+        One pass of Pinocchio's ``computeAllTerms`` (kinematics with zero joint acceleration, so
+        that frame and CoM accelerations are the drifts J̇q̇; the joint-space inertia ``A``, armature
+        included; nonlinear effects ``b + g`` and gravity ``g``; joint Jacobians; the CoM and its
+        Jacobian: half the time of one call per quantity), then the frame placements and the CoM's
+        drift. Raises ``ValueError`` for a wrong size or a non-finite
         entry, naming the argument.
         """
         q = checked_vector("q", q, self.nq)
         v = checked_vector("v", v, self.nv)
         if self.floating:
-            norm = float(np.linalg.norm(q[3:7]))
+            norm = math.sqrt(float(q[3:7] @ q[3:7]))
             if abs(norm - 1.0) > QUATERNION_TOLERANCE:
                 raise ValueError(
                     f"q[3:7], the base orientation quaternion (x, y, z, w), must have unit norm "
                     f"(to {QUATERNION_TOLERANCE:g}); got norm {norm:.9g}"
                 )
         model, data = self.model, self.data
-        pin.forwardKinematics(model, data, q, v, self._a0)
-        pin.computeJointJacobians(model, data)
+        pin.computeAllTerms(model, data, q, v)
         pin.updateFramePlacements(model, data)
-        pin.crba(model, data, q)
-        M = data.M  # a view of Pinocchio's matrix: CRBA fills its upper triangle, mirrored here in place
-        M[self._lower] = M.T[self._lower]
-        pin.nonLinearEffects(model, data, q, v)
-        pin.computeGeneralizedGravity(model, data, q)
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, True)
-        pin.jacobianCenterOfMass(model, data, False)
-        if not (np.all(np.isfinite(data.nle)) and np.all(np.isfinite(data.acom[0]))):
+        M = data.M  # a view of Pinocchio's matrix: its upper triangle is filled, mirrored here in place
+        M[self._lower] = M.T[self._lower]
+        if not (np.isfinite(data.nle).all() and np.isfinite(data.acom[0]).all()):
             self._updated = False
             raise ValueError(
                 f"v gives non-finite Coriolis/centrifugal terms (largest |v| {np.abs(v).max():.3g}); "

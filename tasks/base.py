@@ -82,11 +82,9 @@ class Task:
 def rotate_rows(R: np.ndarray, rows: tuple[int, ...] | list[int]) -> np.ndarray:
     """Σ blockdiag(Rᵀ, Rᵀ): the selected ``rows`` (of x, y, z, rx, ry, rz) of a 6D quantity
     expressed in the frame of rotation ``R`` (3×3), as a (len(rows), 6) matrix."""
-    out = np.zeros((len(rows), 6))
-    for i, row in enumerate(rows):
-        block = 3 * (row // 3)
-        out[i, block : block + 3] = R[:, row % 3]
-    return out
+    blocks = np.zeros((6, 6))
+    blocks[:3, :3] = blocks[3:, 3:] = R.T
+    return blocks[np.asarray(rows, dtype=np.intp)]
 
 
 def require(condition: bool, name: str, value: object, allowed: str) -> None:

@@ -54,6 +54,8 @@ class TickProblem:
         """Level i stacked: (J, drift, f*), rows scaled by √weight."""
         rows = self.levels[i]
         w = np.sqrt(self.weights[i])
+        if len(rows) == 1:
+            return rows[0].J * w[:, None], rows[0].drift * w, rows[0].desired * w
         J = np.vstack([r.J for r in rows]) * w[:, None]
         return J, np.concatenate([r.drift for r in rows]) * w, np.concatenate([r.desired for r in rows]) * w
 
@@ -80,13 +82,15 @@ class TickProblem:
 
     @cached_property
     def torque_map(self) -> np.ndarray:
-        """S [A  J_cᵀ] (k, nv + m_c): Γᵏ = torque_map · (q̈, f_c) + torque_offset (5.2)."""
-        return self.S @ np.hstack([self.A, self.Jc.T])
+        """S [A  J_cᵀ] (k, nv + m_c): Γᵏ = torque_map · (q̈, f_c) + torque_offset (5.2). S = [0 I]
+        (``Robot.S``) selects the actuated rows."""
+        actuated = self.nv - self.S.shape[0]
+        return np.hstack([self.A[actuated:], self.Jc.T[actuated:]])
 
     @cached_property
     def torque_offset(self) -> np.ndarray:
         """S (b + g) (k,), N·m or N."""
-        return self.S @ (self.b + self.g)
+        return (self.b + self.g)[self.nv - self.S.shape[0] :]
 
     def torque(self, qdd: np.ndarray, f_c: np.ndarray) -> np.ndarray:
         """Γᵏ = S (A q̈ + b + g + J_cᵀ f_c) (5.2), (k,)."""
@@ -146,5 +150,5 @@ def build(
         start += c.dim
     Jc = np.vstack([c.jacobian(robot) for c in rigid]) if rigid else np.zeros((0, robot.nv))
     drift = np.concatenate([c.drift(robot) - c.stabilisation(robot) for c in rigid]) if rigid else np.zeros(0)
-    weights = [np.concatenate([np.full(r.dim, t.weight) for r, t in zip(rows, level.tasks)]) for rows, level in zip(levels, stack.levels)]
+    weights = [np.repeat([t.weight for t in level.tasks], [r.dim for r in rows]).astype(float) for rows, level in zip(levels, stack.levels)]
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)

@@ -151,7 +151,10 @@ class HierarchicalQP:
             name = stack_level_name(stack, i)
             J, drift, desired = p.level_matrix(i)
             F = p.level_force_matrix(i)
-            Jx = np.hstack([J, np.zeros((J.shape[0], nf)) if F is None else F * d[nv:]])  # over x̃
+            Jx = np.zeros((J.shape[0], nv + nf))  # over x̃
+            Jx[:, :nv] = J
+            if F is not None:
+                Jx[:, nv:] = F * d[nv:]
             x, Z = self._x, self._Z
             stage = self._stage(i, name, Jx, drift - desired)
             residual = float(np.linalg.norm(Jx @ self._x + drift - desired))
@@ -219,7 +222,7 @@ class HierarchicalQP:
         M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
         remembered = self._memory.get(index)
         if remembered is not None and remembered[0].shape == movable.shape:
-            sets = [(remembered[0][movable], remembered[1][movable])]
+            sets = [remembered if movable.all() else (remembered[0][movable], remembered[1][movable])]
             z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), sets)
             if certificate.ok:
                 self.counts["warm"] += 1
@@ -267,10 +270,11 @@ class HierarchicalQP:
     def _remember(self, index: int, movable: np.ndarray, C, l, u, z: np.ndarray) -> None:
         """Keep the stage's active set (as masks over level 0's inequality rows) for the next tick."""
         Cz = C @ z
-        upper, lower = np.zeros(movable.shape, bool), np.zeros(movable.shape, bool)
-        upper[movable] = u - Cz <= CERTIFIED_SLACK
-        lower[movable] = (Cz - l <= CERTIFIED_SLACK) & ~upper[movable]
-        self._memory[index] = (upper, lower)
+        at_upper = u - Cz <= CERTIFIED_SLACK
+        at_lower = (Cz - l <= CERTIFIED_SLACK) & ~at_upper
+        if not movable.all():
+            at_upper, at_lower = _spread(at_upper, movable), _spread(at_lower, movable)
+        self._memory[index] = (at_upper, at_lower)
 
     def _relax(self, name: str, Mz: np.ndarray, rz: np.ndarray, detail: str) -> _Stage:
         """Level 0 has no feasible point: drop its inequalities for this tick (the command's
@@ -298,16 +302,17 @@ class HierarchicalQP:
         Cz = C @ Z
         norms = np.sqrt(np.einsum("ij,ij->i", Cz, Cz))
         movable = norms > 1e-9
-        fixed = ~movable
-        fixed_ok = not fixed.any() or bool(
-            np.all((Cx[fixed] <= u[fixed] + HARD_TOLERANCE) & (Cx[fixed] >= l[fixed] - HARD_TOLERANCE))
-        )
-        scale = 1.0 / norms[movable]
-        lower, upper = l[movable] - Cx[movable], u[movable] - Cx[movable]
+        lower, upper = l - Cx, u - Cx
+        fixed_ok = True
+        if not movable.all():
+            fixed = ~movable
+            fixed_ok = bool(np.all((lower[fixed] <= HARD_TOLERANCE) & (upper[fixed] >= -HARD_TOLERANCE)))
+            Cz, norms, lower, upper = Cz[movable], norms[movable], lower[movable], upper[movable]
+        scale = 1.0 / norms
         if not self._first:
             lower = np.minimum(lower, 0.0) - FEASIBILITY
             upper = np.maximum(upper, 0.0) + FEASIBILITY
-        return Cz[movable] * scale[:, None], lower * scale, upper * scale, movable, fixed_ok
+        return Cz * scale[:, None], lower * scale, upper * scale, movable, fixed_ok
 
     def _hold(self) -> None:
         """Keep the last stage's quantity fixed from now on: restrict Z to its null space."""
@@ -345,6 +350,13 @@ def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[
     if not certificate.ok and found.violation <= FEASIBILITY and found.stationarity <= 10.0 * certificate.stationarity:
         return candidate, found
     return z, certificate
+
+
+def _spread(mask: np.ndarray, where: np.ndarray) -> np.ndarray:
+    """A mask over the rows ``where`` selects, as a mask over all rows (False elsewhere)."""
+    out = np.zeros(where.shape, bool)
+    out[where] = mask
+    return out
 
 
 def _feasible(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray) -> bool:

@@ -45,10 +45,9 @@ class HardConstraints:
         norms = _row_norms(self.C)
         above, below = (Cx - self.u) / norms, (self.l - Cx) / norms
         excess = np.maximum(above, below)
-        out = {name: float(v) for name, v in zip(self.eq_names, eq) if v > broken}
-        out.update({name: float(v) for name, v in zip(self.names, excess) if v > broken})
-        at_bound = (above > -active) | (below > -active)
-        return out, [name for name, a in zip(self.names, at_bound) if a]
+        out = {self.eq_names[i]: float(eq[i]) for i in np.flatnonzero(eq > broken)}
+        out.update({self.names[i]: float(excess[i]) for i in np.flatnonzero(excess > broken)})
+        return out, [self.names[i] for i in np.flatnonzero((above > -active) | (below > -active))]
 
 
 def _row_norms(M: np.ndarray) -> np.ndarray:
@@ -72,14 +71,10 @@ def hard_constraints(p: TickProblem, stack: Stack, cache: dict | None = None) ->
     nv, nf = p.nv, p.nf
     n = nv + nf
     n_virtual = p.robot.n_virtual
-    eq_rows, eq_rhs = [], []
-    if n_virtual:
-        eq_rows.append(np.hstack([p.A[:n_virtual], p.Jc.T[:n_virtual]]))
-        eq_rhs.append(-(p.b + p.g)[:n_virtual])
-    if nf:
-        eq_rows.append(np.hstack([p.Jc, np.zeros((nf, nf))]))
-        eq_rhs.append(-p.Jc_drift)
-    A, b = (np.vstack(eq_rows), np.concatenate(eq_rhs)) if eq_rows else (np.zeros((0, n)), np.zeros(0))
+    A, b = np.zeros((n_virtual + nf, n)), np.empty(n_virtual + nf)
+    A[:n_virtual, :nv], A[:n_virtual, nv:] = p.A[:n_virtual], p.Jc.T[:n_virtual]
+    A[n_virtual:, :nv] = p.Jc
+    b[:n_virtual], b[n_virtual:] = -(p.b[:n_virtual] + p.g[:n_virtual]), -p.Jc_drift
     static = _static_rows(p, stack, cache if cache is not None else {})
     C_rows, lower, upper = [static.C_contacts], [static.l_contacts], [static.u_contacts]
     if stack.torque_limits is not None:
@@ -92,7 +87,7 @@ def hard_constraints(p: TickProblem, stack: Stack, cache: dict | None = None) ->
         C_rows.append(static.C_joints)
         lower.append(qdd_min)
         upper.append(qdd_max)
-    C, l, u = np.vstack(C_rows), np.concatenate(lower), np.concatenate(upper)
+    C, l, u = (np.vstack(C_rows), np.concatenate(lower), np.concatenate(upper)) if len(C_rows) > 1 else (C_rows[0], lower[0], upper[0])
     return HardConstraints(A, b, static.eq_names, C, l, u, static.names)
 
 

@@ -26,33 +26,40 @@ def least_squares_and_null_space(M: np.ndarray, r: np.ndarray, tol: float = RANK
         z = _full_column_rank_least_squares(M, r, tol)
         if z is not None:
             return z, np.zeros((n, 0))
-    return _rank_revealing(M, r, tol)
-
-
-def _rank_revealing(M: np.ndarray, r: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """least_squares_and_null_space for a rank-deficient M, by a column-pivoted QR of Mᵀ:
-    Mᵀ[:, p] = Q R, rank ρ from R's diagonal, range(Mᵀ) = span Q[:, :ρ], null(M) = Q[:, ρ:],
-    and z = Q[:, :ρ] y with y the least-squares solution of R[:ρ]ᵀ y = −r[p]."""
-    m, n = M.shape
-    qr, jpvt, tau, _, _ = lapack.dgeqp3(np.asfortranarray(M.T))
-    k = min(m, n)
-    diagonal = np.abs(np.diag(qr[:k, :k]))
-    rank = int(np.sum(diagonal > tol * max(1.0, diagonal[0]))) if k else 0
+    qr, pivots, tau, rank = _pivoted_qr_of_transpose(M, tol)
     full = np.zeros((n, n), order="F")
+    k = min(m, n)
     full[:, :k] = qr[:, :k]
     Q, _, _ = lapack.dorgqr(full, tau)
     if rank == 0:
         return np.zeros(n), Q
+    return Q[:, :rank] @ _range_coordinates(qr, pivots, rank, r, tol), Q[:, rank:]
+
+
+def _pivoted_qr_of_transpose(M: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Mᵀ[:, p] = Q R by LAPACK's column-pivoted QR (Q as reflectors in ``qr`` and ``tau``), p
+    (0-based) and the rank ρ read off R's diagonal."""
+    m, n = M.shape
+    qr, jpvt, tau, _, _ = lapack.dgeqp3(np.asfortranarray(M.T))
+    k = min(m, n)
+    diagonal = np.abs(qr.diagonal()[:k])
+    rank = int(np.count_nonzero(diagonal > tol * max(1.0, float(diagonal[0])))) if k else 0
+    return qr, jpvt - 1, tau, rank
+
+
+def _range_coordinates(qr: np.ndarray, pivots: np.ndarray, rank: int, r: np.ndarray, tol: float) -> np.ndarray:
+    """y, the coordinates in Q[:, :ρ] of the least-norm z minimising ‖M z + r‖: the
+    least-squares solution of R[:ρ]ᵀ y = −r[p]."""
+    m = qr.shape[1]
     if rank == m:  # full row rank: Rᵀ is square and triangular (LAPACK reads R's upper triangle only)
-        y, _ = lapack.dtrtrs(qr[:rank, :], -r[jpvt - 1], lower=0, trans=1)
-    else:
-        R = np.triu(qr[:rank, :])  # (ρ, m): columns in pivot order
-        y = least_squares(R.T, r[jpvt - 1], tol)
-    return Q[:, :rank] @ y, Q[:, rank:]
+        y, _ = lapack.dtrtrs(qr[:rank, :], -r[pivots], lower=0, trans=1)
+        return y
+    R = qr[:rank, :] * _upper_triangle(rank, m)  # (ρ, m): columns in pivot order
+    return least_squares(R.T, r[pivots], tol)
 
 
 def least_squares(M: np.ndarray, r: np.ndarray, tol: float = RANK_TOLERANCE) -> np.ndarray:
-    """The least-norm z minimising ‖M z + r‖ (no null space: an economic factorisation)."""
+    """The least-norm z minimising ‖M z + r‖ (no null space: economic factorisations)."""
     m, n = M.shape
     if m == 0 or n == 0:
         return np.zeros(n)
@@ -63,7 +70,11 @@ def least_squares(M: np.ndarray, r: np.ndarray, tol: float = RANK_TOLERANCE) -> 
         U, sv, Vt = _full_svd(M)
         rank = int(np.sum(sv > tol * max(1.0, sv[0]))) if sv.size else 0
         return -Vt[:rank].T @ ((U[:, :rank].T @ r) / sv[:rank])
-    return least_squares_and_null_space(M, r, tol)[0]
+    qr, pivots, tau, rank = _pivoted_qr_of_transpose(M, tol)
+    if rank == 0:
+        return np.zeros(n)
+    Q, _, _ = lapack.dorgqr(qr[:, :rank], tau[:rank])  # the range's basis only
+    return Q @ _range_coordinates(qr, pivots, rank, r, tol)
 
 
 def _full_column_rank_least_squares(M: np.ndarray, r: np.ndarray, tol: float) -> np.ndarray | None:
@@ -71,7 +82,9 @@ def _full_column_rank_least_squares(M: np.ndarray, r: np.ndarray, tol: float) ->
     n = M.shape[1]
     qr, tau, _, _ = lapack.dgeqrf(M)
     R = qr[:n, :n]  # its upper triangle; below it, the reflectors (LAPACK reads the triangle only)
-    if np.abs(np.diag(R)).min() <= tol * max(1.0, np.abs(R[_upper_triangle(n)]).max()):
+    # The reflectors' entries are at most 1 in size (LAPACK's dlarfg), so against max(1, ·) the
+    # largest entry of the whole block is the largest of R's.
+    if np.abs(R.diagonal()).min() <= tol * max(1.0, float(np.abs(R).max())):
         return None
     Qt_r, _, _ = lapack.dormqr("L", "T", qr, tau, r.reshape(-1, 1).copy(), max(1, n))
     y, _ = lapack.dtrtrs(R, Qt_r[:n, 0], lower=0)
@@ -79,10 +92,10 @@ def _full_column_rank_least_squares(M: np.ndarray, r: np.ndarray, tol: float) ->
 
 
 @functools.cache
-def _upper_triangle(n: int) -> np.ndarray:
-    """The mask of an (n, n) matrix's upper triangle (numpy's ``triu`` costs more than these
+def _upper_triangle(n: int, m: int) -> np.ndarray:
+    """The mask of an (n, m) matrix's upper triangle (numpy's ``triu`` costs more than these
     small factorisations)."""
-    return np.triu(np.ones((n, n), dtype=bool))
+    return np.triu(np.ones((n, m), dtype=bool))
 
 
 def _full_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
