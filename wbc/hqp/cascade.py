@@ -361,7 +361,7 @@ def _spread(mask: np.ndarray, where: np.ndarray) -> np.ndarray:
 
 def _feasible(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray) -> bool:
     Cz = C @ z
-    return bool(np.all((Cz <= u) & (Cz >= l)))
+    return bool(((Cz <= u) & (Cz >= l)).all())
 
 
 def _better(a: Certificate, b: Certificate) -> bool:

@@ -84,7 +84,7 @@ def _full_column_rank_least_squares(M: np.ndarray, r: np.ndarray, tol: float) ->
     R = qr[:n, :n]  # its upper triangle; below it, the reflectors (LAPACK reads the triangle only)
     # The reflectors' entries are at most 1 in size (LAPACK's dlarfg), so against max(1, ·) the
     # largest entry of the whole block is the largest of R's.
-    if np.abs(R.diagonal()).min() <= tol * max(1.0, float(np.abs(R).max())):
+    if float(np.abs(R.diagonal()).min()) <= tol * max(1.0, float(np.abs(R).max())):
         return None
     Qt_r, _, _ = lapack.dormqr("L", "T", qr, tau, r.reshape(-1, 1).copy(), max(1, n))
     y, _ = lapack.dtrtrs(R, Qt_r[:n, 0], lower=0)
