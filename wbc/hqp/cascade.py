@@ -23,8 +23,9 @@ of the whole body), so that every variable has one scale. A level's unconstraine
 step is tried first; if it breaks an inequality, the stage is solved exactly on a guessed active
 set and certified by its KKT conditions (``wbc.hqp.certificate``): the active set this stage had
 at the previous tick (in a closed loop it rarely changes), then the chosen QP solver's, refined
-by primal active-set iterations and re-solved on its active set from the stage's start, so that
-the solver's rounding never reaches the command (``_canonical``). A level reports ``solved`` only with such a certificate;
+by primal active-set iterations (from the solver's point, or from the stage's start where the
+solver failed: ProxQP declared feasible climbing stages infeasible) and re-solved on its active
+set from the stage's start, so that the solver's rounding never reaches the command (``_canonical``). A level reports ``solved`` only with such a certificate;
 otherwise the fallback solver is tried (quadprog where installed, else DAQP) and, failing that,
 the level says what it is (``suboptimal``,
 ``failed``) and ``Command.warning`` says which level, by how much and what was done. After the last stage every hard row is checked at the
@@ -195,7 +196,8 @@ class HierarchicalQP:
 
         In turn, until one certifies: the unconstrained least-squares step; the stage solved on
         the active set this stage had at the previous tick; the chosen QP solver's active set,
-        refined by primal active-set iterations; the same with the fallback solver.
+        refined by primal active-set iterations (from the stage's start if the solver failed and
+        the start is feasible); the fallback solver's.
         """
         x, Z = self._x, self._Z
         k = Z.shape[1]
@@ -234,7 +236,13 @@ class HierarchicalQP:
             result = self.qp.solve(index, H, g, C, l, u) if solver == self.qp.name else DIRECT[solver](H, g, C, l, u)
             z, certificate = polish(M_qp, r_qp, C, l, u, result.z, guesses(C, l, u, result.z, result.dual))
             words = result.status
-            if not certificate.ok and certificate.violation <= REFINE_FROM:
+            from_start = not result.ok and solver == self.qp.name and _feasible(C, l, u, np.zeros(k))
+            if not certificate.ok and from_start:
+                # The solver failed (ProxQP declared infeasible a stage its start meets, or
+                # stopped at its cap): the active-set iterations from the start instead.
+                z, certificate, iterations = refine(M_qp, r_qp, C, l, u, np.zeros(k))
+                words += f"; refined from the stage's start in {iterations} active-set iterations"
+            elif not certificate.ok and certificate.violation <= REFINE_FROM:
                 z, certificate, iterations = refine(M_qp, r_qp, C, l, u, z)
                 words += f", refined in {iterations} active-set iterations"
             z, certificate = _canonical(M_qp, r_qp, C, l, u, z, certificate)

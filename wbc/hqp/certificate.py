@@ -37,8 +37,9 @@ CERTIFIED_SLACK = 1e-9
 """Rows within this of a bound may carry a multiplier in the certificate (complementarity)."""
 ACTIVE_SLACKS = (1e-6, 1e-9)
 """Slacks under which a row of a solver's point is taken as active, tried in turn."""
-REFINE_ITERATIONS = 60
-"""Primal active-set iterations of :func:`refine` before it gives up."""
+REFINE_ITERATIONS = 150
+"""Primal active-set iterations of :func:`refine` before it gives up (the climb's first stages
+needed 48–74 from ProxQP's point, measured on 15 of them)."""
 
 ActiveSet = tuple[np.ndarray, np.ndarray]
 """(upper, lower): boolean masks of the rows held at their upper and at their lower bound."""

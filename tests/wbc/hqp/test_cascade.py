@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from wbc import bench_peers
 from wbc.compare import CASES
 from wbc.controller import Controller
 from wbc.hqp import certificate
+from wbc.hqp.cascade import HierarchicalQP, _regularised_objective
 from wbc.hqp import qp as qp_module
 from wbc.hqp.qp import QPResult
 
@@ -58,14 +60,15 @@ def test_proxqp_alone_certifies_every_stage_of_the_swaying_trajectory(load_robot
     assert counts["qp"] + counts["warm"] > 100 and counts["certified"] == counts["qp"] and counts["fallback"] == 0
 
 
-def test_a_level_proxqp_fails_is_refined_from_where_it_stands(binding, monkeypatch):
-    """ProxQP returns nothing: the primal active-set refinement still reaches a certified optimum."""
+def test_a_level_proxqp_fails_is_refined_from_the_stage_start(binding, monkeypatch):
+    """ProxQP fails: the primal active-set iterations from the stage's start still reach a
+    certified optimum (the climb's ProxQP declared feasible stages infeasible)."""
     case, (q, v) = binding
     reference = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
     monkeypatch.setattr(qp_module.QPSolver, "_solve_proxqp", _failing)
     command = Controller(case.robot, copy.deepcopy(case.stack)).tick(q, v)
     assert all(level.optimal for level in command.levels[:3])
-    assert any("forced failure, refined" in level.detail for level in command.levels)
+    assert any("forced failure; refined from the stage's start" in level.detail for level in command.levels)
     np.testing.assert_allclose(command.qdd, reference.qdd, atol=1e-6 * np.abs(reference.qdd).max())
 
 
@@ -142,3 +145,22 @@ def test_a_solver_s_rounding_does_not_reach_the_command(binding, monkeypatch):
     for command in commands[1:]:
         np.testing.assert_array_equal(command.tau, commands[0].tau)
         assert [lv.detail for lv in command.levels] == [lv.detail for lv in commands[0].levels]
+
+
+def test_a_stage_proxqp_calls_infeasible_is_solved_from_its_start():
+    """A level-2 stage of the climb (26 free variables, 106 rows; recorded): ProxQP 0.8 declares
+    it primal infeasible although its start, z = 0, meets every row. The active-set iterations
+    from the start certify it without the fallback solver."""
+    data = np.load(Path(__file__).parent / "data" / "climb_stage_proxqp_infeasible.npz")
+    hqp = HierarchicalQP()
+    hqp._x, hqp._Z, hqp._C, hqp._l, hqp._u, hqp._first = data["x"], data["Z"], data["C"], data["l"], data["u"], bool(data["first"])
+    hqp._warnings = []
+    M, r, x, Z = data["M"], data["r"], data["x"], data["Z"]
+    C, l, u, _, _ = hqp._reduced_inequalities(x, Z)
+    assert np.all((l <= 0) & (u >= 0))  # the start is feasible
+    scale = np.abs(M).max()
+    H, g = _regularised_objective(M @ Z / scale, (M @ x + r) / scale)
+    assert not qp_module.QPSolver("proxqp").solve(1, H, g, C, l, u).ok
+    stage = hqp._stage(int(data["index"]), "level2", M, r)
+    assert stage.status == "solved" and "refined from the stage's start" in stage.detail
+    assert hqp.counts["fallback"] == 0 and not hqp._warnings
