@@ -25,11 +25,12 @@ set and certified by its KKT conditions (``wbc.hqp.certificate``): the active se
 at the previous tick (in a closed loop it rarely changes), then the chosen QP solver's, refined
 by primal active-set iterations (from the solver's point, or from the stage's start where the
 solver failed: ProxQP declared feasible climbing stages infeasible) and re-solved on its active
-set from the stage's start, so that the solver's rounding never reaches the command (``_canonical``). A level reports ``solved`` only with such a certificate;
-otherwise the fallback solver is tried (quadprog where installed, else DAQP) and, failing that,
-the level says what it is (``suboptimal``,
-``failed``) and ``Command.warning`` says which level, by how much and what was done. After the last stage every hard row is checked at the
-command, and any row broken by more than ``HARD_TOLERANCE`` is named in the warning.
+set from the stage's start, so that the solver's rounding never reaches the command
+(``_canonical``). A level reports ``solved`` only with such a certificate; otherwise the fallback
+solver is tried (quadprog where installed, else DAQP) and, failing that, the level says what it
+is (``suboptimal``, ``failed``) and ``Command.warning`` says which level, by how much and what
+was done. After the last stage every hard row is checked at the command, and any row broken by
+more than ``HARD_TOLERANCE`` is named in the warning.
 """
 
 from __future__ import annotations
