@@ -303,8 +303,11 @@ class HierarchicalQP:
         whether x meets the rows it cannot.
 
         After the first stage, x met every row to the stages' tolerance; the bounds are widened to
-        contain z = 0 plus ``FEASIBILITY`` so that a level is never made infeasible by the
-        rounding of the one above it.
+        contain z = 0, so that a level is never made infeasible by the rounding of the one above
+        it, and no further: widened by ``FEASIBILITY`` too, every stage moved its active rows out
+        by as much (a stage is solved exactly on its active set): after four stages the CoP and
+        friction rows of a 15 cm state of ``test_optimality`` were broken by 2.5e-8 N, and its
+        reference, allowed that much, reached 0.25 % lower on the posture level.
         """
         C, l, u = self._C, self._l, self._u
         Cx = C @ x
@@ -319,8 +322,8 @@ class HierarchicalQP:
             Cz, norms, lower, upper = Cz[movable], norms[movable], lower[movable], upper[movable]
         scale = 1.0 / norms
         if not self._first:
-            lower = np.minimum(lower, 0.0) - FEASIBILITY
-            upper = np.maximum(upper, 0.0) + FEASIBILITY
+            lower = np.minimum(lower, 0.0)
+            upper = np.maximum(upper, 0.0)
         return Cz * scale[:, None], lower * scale, upper * scale, movable, fixed_ok
 
     def _hold(self) -> None:
@@ -369,8 +372,9 @@ def _spread(mask: np.ndarray, where: np.ndarray) -> np.ndarray:
 
 
 def _feasible(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray) -> bool:
+    """Whether z breaks no row by more than ``FEASIBILITY`` (a certified point's allowance)."""
     Cz = C @ z
-    return bool(((Cz <= u) & (Cz >= l)).all())
+    return bool(((Cz <= u + FEASIBILITY) & (Cz >= l - FEASIBILITY)).all())
 
 
 def _better(a: Certificate, b: Certificate) -> bool:
