@@ -37,19 +37,18 @@ SOLE = (0.25, 0.11)
 UPPER_BODY = ("neck_yaw", "neck_pitch") + tuple(
     f"{s}_{j}" for s in "lr" for j in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_yaw", "wrist_pitch", "wrist_roll")
 )
-RELATIVE = {0.03: 2e-4, 0.15: 1e-3}
+RELATIVE = {0.03: 1e-6, 0.15: 3e-5}
 ABSOLUTE = 1e-9
 """A certified level's residual may exceed what it could reach by RELATIVE[reach] of it plus ABSOLUTE.
 
-Not the 1e-6 asked: where a level above saturates the contact and torque limits, the levels
-below live on a face of the feasible set as thin as the solvers' tolerance, and what they can
-reach moves when that face is widened by 1e-10 (measured earlier: the reference loosened by our
-own violation, 5e-10, reached up to 6e-5 lower at a 3 cm CoM offset on 210 states, and up to
-1.04e-3 on other states 15 cm away). Measured on the slow run's 2 × 210 states with ProxQP,
-since each stage's point is re-solved from the stage's start: of 681 and 680 certified levels,
-33 and 73 lie more than 1e-6 above their reach, none more than 1e-4; the worst 3.1e-5 (3 cm)
-and 7.3e-5 (15 cm). With quadprog and Clarabel one level of one 15 cm state lies 8e-4 above
-(state 68, level 3). The figures are in the README."""
+At 3 cm the 1e-6 asked. At 15 cm, where a level above saturates the contact and torque limits,
+the levels below live on a face of the feasible set as thin as the solvers' tolerance, and what
+they can reach moves when that face is widened by the rounding of our own command. Measured on
+the slow run's 2 × 210 states, for every solver option, since a stage's bounds contain its start
+and no more (``HierarchicalQP._reduced_inequalities``): no certified level more than 1.2e-7
+above its reach at 3 cm; at 15 cm 7 of ~680 more than 1e-6 above, the worst 1.5e-5 (before:
+33 and 73 levels more than 1e-6 above, the worst 3.1e-5 and 7.3e-5, one 8e-4 with quadprog and
+Clarabel). The figures are in the README."""
 STRICT = 1e-6
 """The first level (nothing above it) must be within STRICT of the reference's optimum."""
 HARD = 1e-7
