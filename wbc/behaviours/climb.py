@@ -38,7 +38,7 @@ from tasks.contact import Contact
 from tasks.limits import JointLimits, TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from wbc.behaviours.behaviour import Behaviour, Phase
-from wbc.behaviours.climb_stances import LIMB_FRAMES, Stance, StanceSolver
+from wbc.behaviours.climb_stances import LIMB_FRAMES, Stance, StanceSolver, places
 from wbc.behaviours.gait import smooth
 from wbc.behaviours.runner import body_of
 
@@ -71,7 +71,7 @@ UNLOAD_S, FOOT_MOVE_S, HAND_MOVE_S, LOAD_S, HOLD_S = 0.8, 2.0, 3.5, 0.5, 1.0
 holds at the start and the end (phases ``start`` and ``end``)."""
 BOUND_TOLERANCE = 1.0
 """How far (N) a simulated force may pass its bound before it counts as outside it."""
-GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "posture": 300.0}
+GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "posture": 50.0}
 """Proportional gains (1/s²) of the tasks; each task is critically damped (K_d = 2√K_p)."""
 
 
@@ -109,32 +109,29 @@ def waypoints(limb: str, start: np.ndarray, end: np.ndarray, ladder: Ladder = CL
 @functools.cache
 def plan_cycle(xml: str, name: str = "humanoid") -> dict[str, tuple[np.ndarray, ...]]:
     """The four configurations of each move of ``CYCLE`` (limb frame → q before, lifted, above,
-    after) for the robot of MJCF text ``xml`` on ``CLIMBING_LADDER``, solved once per process
-    (about a minute); ``RuntimeError`` if a stance cannot be placed clear of the ladder."""
+    after) for the robot of MJCF text ``xml`` on ``CLIMBING_LADDER``, solved once per process;
+    ``RuntimeError`` if a stance cannot be placed clear of the ladder.
+
+    The configurations are solved as one chain, each from the stance its move starts from, so that the
+    arms holding a rung keep the branch (the elbow's swivel about the shoulder–wrist line) they
+    grasped with: solved from the IK alone, the stance after the right foot's move swung the
+    held left arm 2.3 rad (wrist yaw) from the waypoint before it, in the 0.3 s of the foot's
+    touch-down, and the climb lost its left foot there. The cycle closes on its first stance
+    one rung up (the ladder is uniform), so a second cycle starts where the first ended."""
     robot = Robot(name, xml)
     solver = StanceSolver(robot, CLIMBING_LADDER, com_ahead=COM_AHEAD)
-    stances: dict[Stance, np.ndarray] = {}
-    for _, before, after in CYCLE:
-        for stance in (before, after):
-            if stance not in stances:
-                previous = next(reversed(stances.values()), None)
-                try:
-                    stances[stance] = solver.solve(stance)
-                except RuntimeError:
-                    if previous is None:
-                        raise
-                    stances[stance] = solver.solve(stance, seed=previous)
-    data = robot.model.createData()
+    first = CYCLE[0][1]
+    stances = {first: solver.solve(first)}
     plan = {}
     for limb, before, after in CYCLE:
-        ends = []
-        for stance in (before, after):
-            pin.framesForwardKinematics(robot.model, data, stances[stance])
-            ends.append(data.oMf[robot.frame_id(limb)].translation.copy())
-        middle, seed = [], stances[before]
-        for point in waypoints(limb, *ends):
+        seed, middle = stances[before], []
+        for point in waypoints(limb, places(before)[limb], places(after)[limb]):
             seed = solver.solve(before, seed=seed, free={limb: point})
             middle.append(seed)
+        if after == first.shifted(1):
+            stances[after] = np.concatenate([stances[first][:3] + CLIMBING_LADDER.rung(1) - CLIMBING_LADDER.rung(0), stances[first][3:]])
+        else:
+            stances[after] = solver.solve(after, seed=stances[before])
         plan[limb] = (stances[before], *middle, stances[after])
     return plan
 

@@ -37,11 +37,14 @@ CLEARANCE = 0.03
 """Distance (m) the repair keeps between geoms that must not touch."""
 PLACEMENT_TOLERANCE = 5e-3
 """Largest distance (m) of a sole or palm from its place that a stance may have."""
-WEIGHTS = {"position": 100.0, "orientation": 30.0, "palm": 3.0, "posture": 0.03, "clearance": 100.0, "com": 30.0}
+WEIGHTS = {"position": 100.0, "orientation": 30.0, "palm": 3.0, "posture": 0.03, "clearance": 100.0, "com": 30.0, "range": 3.0}
 """Weights of the repair's residuals (per m, rad or unit vector)."""
 LIMIT_MARGIN = 0.15
 """The repair keeps every joint this far (rad) inside its limits (at 0.02 the stances had straight
 elbows and the knee and ankle limits bound as soon as a foot moved)."""
+RANGE_SLACK = 0.4
+"""The repair pulls every joint this far (rad) inside its limits where the placements allow it
+(residual ``WEIGHTS["range"]`` × the shortfall)."""
 
 
 LIMB_FRAMES = ("l_sole", "r_sole", "l_hand", "r_hand")
@@ -153,11 +156,17 @@ class StanceSolver:
                 out.append(w["palm"] * (placement.rotation[:, 2] + self.ladder.normal))
                 out.append(w["palm"] * placement.rotation[[0, 2], 0])
         out.append(w["posture"] * dq[6:])
+        out.append(w["range"] * self._range_shortfall(q))
         if self.com_ahead is not None:
             soles = (target["l_sole"][0] + target["r_sole"][0]) / 2
             out.append([w["com"] * (pin.centerOfMass(robot.model, robot.data, q)[0] - soles - self.com_ahead)])
         out.append(w["clearance"] * self._overlaps(q, apart))
         return np.concatenate(out)
+
+    def _range_shortfall(self, q: np.ndarray) -> np.ndarray:
+        """max(0, RANGE_SLACK − distance to the nearer limit) of each joint at q, rad."""
+        joints, limits = q[self.robot.nq - self.robot.k :], self.robot.limits
+        return np.maximum(0.0, RANGE_SLACK - np.minimum(joints - limits.q_min, limits.q_max - joints))
 
     def _overlaps(self, q: np.ndarray, apart: list[tuple[int, int]]) -> np.ndarray:
         """max(0, CLEARANCE − distance) of each pair of ``apart`` at q."""
