@@ -11,9 +11,13 @@ the robot itself by MuJoCo's distances) — the stance before, the limb lifted o
 (a foot straight up, ``FOOT_LIFT`` above the rung it goes to, ``FOOT_BACK`` behind; a hand
 ``HAND_CLEARANCE`` off the ladder), the limb above its new rung, the stance after — each with
 the CoM ``COM_AHEAD`` ahead of the soles, so the feet carry the weight and the hands balance it
-(5.44–5.49: the grasp forces stay inside their bounds). Between them every reference (the limb's
-placement, the CoM, the pelvis and torso orientations, the joints) follows the same
-minimum-jerk blend, with its velocity and acceleration fed forward.
+(5.44–5.49: the grasp forces stay inside their bounds). The configurations are solved as one
+chain (:func:`plan_cycle`), so the arms that hold a rung keep their branch from one configuration
+to the next, and the cycle ends on its first stance one rung up. Between them every reference
+(the limb's placement, the CoM, the pelvis and torso orientations, the joints) follows the same
+minimum-jerk blend, with its velocity and acceleration fed forward. A foot's move ends when the
+foot touches its rung (from its descent on), and its load ramps the sole's least force up with
+its largest (5.3).
 
 The task hierarchy: the moving limb's placement; the CoM and the pitch of each held sole about
 its rung (a line contact holds no moment about its own line: without this level a sole rolls
@@ -27,6 +31,7 @@ drifted to their limits and the climb fell in the second move (measured while bu
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,7 +42,7 @@ from robots.configurations import CLIMBING_LADDER, Ladder
 from tasks.contact import Contact
 from tasks.limits import JointLimits, TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
-from wbc.behaviours.behaviour import Behaviour, Phase
+from wbc.behaviours.behaviour import Behaviour, Phase, Sensed
 from wbc.behaviours.climb_stances import LIMB_FRAMES, Stance, StanceSolver, places
 from wbc.behaviours.gait import smooth
 from wbc.behaviours.runner import body_of
@@ -72,7 +77,10 @@ holds at the start and the end (phases ``start`` and ``end``)."""
 BOUND_TOLERANCE = 1.0
 """How far (N) a simulated force may pass its bound before it counts as outside it."""
 GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "posture": 50.0}
-"""Proportional gains (1/s²) of the tasks; each task is critically damped (K_d = 2√K_p)."""
+"""Proportional gains (1/s²) of the tasks; each task is critically damped (K_d = 2√K_p). The
+posture is the lowest level, between configurations that the closed chain of the held limbs
+does not follow exactly; at 300 (on the plan before the chain) the bound violation fraction of
+one rung was 0.34, at 50 0.21 (measured)."""
 
 
 @dataclass(frozen=True)
@@ -197,9 +205,11 @@ class Climb(Behaviour):
                 contact = self.contact_of[limb]
                 moving = HAND_MOVE_S if limb not in SOLES else FOOT_MOVE_S
                 others = tuple(p for p in pitch if not p.startswith(limb))
+                touched = self._touched(robot, limb) if limb in SOLES else None
                 phases += [
                     Phase(f"unload {limb} {n}", UNLOAD_S, held, tasks=pitch, releasing=(contact,)),
-                    Phase(f"move {limb} {n}", moving, tuple(c for c in held if c != contact), tasks=(self.limb_tasks[limb].name, *others)),
+                    Phase(f"move {limb} {n}", moving, tuple(c for c in held if c != contact), tasks=(self.limb_tasks[limb].name, *others),
+                          ends_when=touched, earliest=WAYPOINT_TIMES["sole"][2] * moving if touched else 0.0),
                     Phase(f"load {limb} {n}", LOAD_S, held, tasks=pitch, making=(contact,)),
                 ]
         phases.append(Phase("end", HOLD_S, held, tasks=pitch))
@@ -215,6 +225,25 @@ class Climb(Behaviour):
         self._robot_bodies = set(robot.frame_names)
         self.rungs_climbed, self.grasp_lost, self._struck = 0, False, False
         self.bound_ticks = self.ticks = 0
+
+    @staticmethod
+    def _touched(robot: Robot, sole: str) -> Callable[[Sensed], bool]:
+        """A foot's move ends when its foot touches the scene (from its descent onto the rung
+        on): made at the end of its path while still above the rung, the controller held a
+        contact that was not there and the sole carried nothing for the first 30 ms of its
+        load (measured)."""
+        foot = body_of(robot, sole)
+        return lambda sensed: foot in sensed.touching
+
+    def bound_contacts(self, phase: Phase, s: float, abrupt: bool) -> None:
+        """The ramps of :meth:`Behaviour.bound_contacts`, but a sole being loaded has its least
+        force ``FOOT_LOAD`` ramped over the whole load (5.3), not reached with its largest as
+        that climbs to ``HAND_FORCE``: the simulated sole lagged the steeper ramp by 1–2 N."""
+        super().bound_contacts(phase, s, abrupt)
+        for name in phase.making:
+            contact = self.contacts[name]
+            if not abrupt and not contact.grasp and s < self.ramp:
+                contact.set_force_bounds(min(contact.f_min, FOOT_LOAD * smooth(s / self.ramp)[0]), contact.f_max)
 
     def _move(self, phase: Phase) -> tuple[LimbMove, str]:
         """The move ``phase`` belongs to and its stage (the holds: the first move's start, the

@@ -44,7 +44,9 @@ LIMIT_MARGIN = 0.15
 elbows and the knee and ankle limits bound as soon as a foot moved)."""
 RANGE_SLACK = 0.4
 """The repair pulls every joint this far (rad) inside its limits where the placements allow it
-(residual ``WEIGHTS["range"]`` × the shortfall)."""
+(residual ``WEIGHTS["range"]`` × the shortfall). The climbing stances have the arms near their
+reach: with it the wrists' least margins rose from 0.15 rad to 0.15–0.29 rad; with a weight of
+30 a stance missed its placement (measured)."""
 
 
 LIMB_FRAMES = ("l_sole", "r_sole", "l_hand", "r_hand")

@@ -36,6 +36,20 @@ def test_each_move_runs_from_its_stance_to_the_next(climb):
         np.testing.assert_allclose(done.configurations[-1], following.configurations[0])  # one stance hands over to the next
 
 
+def test_the_plan_keeps_the_held_arms_on_their_branch_and_closes_the_cycle(robot, climb):
+    arms = {h: [i for i, j in enumerate(robot.actuated_joints) if j.startswith(h[0] + "_") and j[2:].startswith(("shoulder", "elbow", "wrist"))]
+            for h in ("l_hand", "r_hand")}
+    for move in climb.moves:
+        for hand, joints in arms.items():
+            if hand == move.limb:
+                continue
+            steps = [np.abs(b[7:][joints] - a[7:][joints]).max() for a, b in zip(move.configurations, move.configurations[1:])]
+            assert max(steps) < 1.0, f"{move.limb}'s move swings the held {hand}'s arm {max(steps):.2f} rad"  # 2.3 rad unchained
+    first, last = climb.moves[0].configurations[0], climb.moves[-1].configurations[-1]
+    np.testing.assert_allclose(last[:3] - first[:3], climb.ladder.rung(1) - climb.ladder.rung(0), atol=1e-9)
+    np.testing.assert_allclose(last[3:], first[3:], atol=1e-9)  # the next cycle starts where this one ends
+
+
 def test_the_references_move_with_their_fed_forward_velocity(climb):
     phase = next(p for p in climb.phases if p.name.startswith("move l_hand"))
     h = 1e-4
