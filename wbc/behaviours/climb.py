@@ -39,6 +39,7 @@ import pinocchio as pin
 
 from robots import Robot
 from robots.configurations import CLIMBING_LADDER, Ladder
+from tasks.base import Task, TaskRows
 from tasks.contact import Contact
 from tasks.limits import JointLimits, TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
@@ -81,6 +82,29 @@ GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "postu
 posture is the lowest level, between configurations that the closed chain of the held limbs
 does not follow exactly; at 300 (on the plan before the chain) the bound violation fraction of
 one rung was 0.34, at 50 0.21 (measured)."""
+
+
+class SoleMomentTask(Task):
+    """A held sole's moments on its rung driven to zero: M_x, about the axis across the rung (its
+    centre of pressure in the middle of the line it stands on), and M_z, about its normal (no
+    twist) — the moment condition of 5.4.1 on a line contact. Its rows act on the contact's force
+    only (J = 0), so below the CoM it only spends internal forces. Without it the last level's
+    torque norm drove each sole's twist to its bound μ'·F_z and the held right foot turned 0.6 rad
+    on its rung during the second cycle's left hand move, the right hip yaw then resting on its
+    joint limit (measured)."""
+
+    def __init__(self, contact: Contact, name: str | None = None):
+        if contact.kind != "line" or not contact.rigid:
+            raise ValueError(f"sole moments: {contact.name!r} must be a rigid line contact")
+        self.contact, self.name, self.weight = contact, name or f"{contact.frame} moments", 1.0
+
+    def validate(self, robot: Robot) -> None:
+        self.contact.validate(robot)
+
+    def rows(self, robot: Robot) -> TaskRows:
+        force = np.zeros((2, self.contact.dim))
+        force[0, 3] = force[1, 4] = 1.0  # the line contact's rows are (F_x, F_y, F_z, M_x, M_z)
+        return TaskRows(self.name, np.zeros((2, robot.nv)), np.zeros(2), np.zeros(2), {self.contact.name: force})
 
 
 @dataclass(frozen=True)
@@ -194,7 +218,8 @@ class Climb(Behaviour):
         contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=HAND_FORCE) for h in ("l_hand", "r_hand")]
         self.contact_of = {c.frame: c.name for c in contacts}
         held = tuple(c.name for c in contacts)
-        pitch = tuple(t.name for t in self.sole_pitch.values())
+        self.sole_moments = {c.frame: SoleMomentTask(c) for c in contacts if c.frame in SOLES}
+        pitch = tuple(t.name for t in (*self.sole_pitch.values(), *self.sole_moments.values()))
         rise = self.ladder.rung(1) - self.ladder.rung(0)
         self.moves: list[LimbMove] = []
         phases = [Phase("start", HOLD_S, held, tasks=pitch)]
@@ -213,8 +238,9 @@ class Climb(Behaviour):
                     Phase(f"load {limb} {n}", LOAD_S, held, tasks=pitch, making=(contact,)),
                 ]
         phases.append(Phase("end", HOLD_S, held, tasks=pitch))
-        levels = [list(self.limb_tasks.values()), [self.com, *self.sole_pitch.values()], [*self.trunk, self.posture]]
-        optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values())]
+        levels = [list(self.limb_tasks.values()), [self.com, *self.sole_pitch.values()], list(self.sole_moments.values()),
+                  [*self.trunk, self.posture]]
+        optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values(), *self.sole_moments.values())]
         surfaces = {self.contact_of[sole.frame]: sole.size for sole in robot.frames.soles.values()}
         super().__init__(robot, q0, contacts, levels, phases, optional=optional, limits=(TorqueLimits(), JointLimits()),
                          ramp=LOAD_S, ramp_force=HAND_FORCE, surfaces=surfaces)
