@@ -57,12 +57,20 @@ CYCLE = (
 """One climbing cycle: (limb frame, stance before, stance after) of each move, in order."""
 SOLES = ("l_sole", "r_sole")
 HAND_FORCE = 450.0
-"""Bound (N) of each component of a grasp's force and moment (N·m); the wrists' motors (20 N·m)
-bound the moment in fact (a 5 N·m bound on it made the climb fall in its second move)."""
+"""Bound (N) of each component of a grasp's force and moment (N·m), in the world's axes (the
+grasp is welded to the rung: its contact frame is the world's, ``Contact(surface=...)``, the
+axes the simulated grasp force is measured in; bounded in the hand's axes instead, the
+commanded force sat on its bound in the hand's frame while a world component passed it, on
+2.6 % of the ticks of four rungs); the wrists' motors (20 N·m) bound the moment in fact (a
+5 N·m bound on it made the climb fall in its second move)."""
 FOOT_MU, FOOT_LY, FOOT_LOAD = 0.6, 0.04, 100.0
 """A sole across a rung: friction μ, the length (m) of the line its centre of pressure may use,
 and the least normal force (N) it carries while held (so the hands never carry the body)."""
-FOOT_LIFT, FOOT_BACK, FOOT_SINK = 0.05, 0.03, 0.005
+FOOT_MARGIN = 5.0
+"""The controller holds a sole to ``FOOT_LOAD`` plus this (N), the metrics to ``FOOT_LOAD``: the
+commanded force sat on its least bound while the simulated one was up to 1.1 N below it (the
+model's and the simulator's contacts differ), on 0.2 % of the ticks of four rungs (measured)."""
+FOOT_LIFT, FOOT_BACK, FOOT_SINK = 0.05, 0.03, 0.003
 """A foot's path (m): lifted this far above the rung it goes to, this far behind the ladder's
 rungs, and aimed this far into the rung at touch-down (it lands on the rung, not above it)."""
 HAND_CLEARANCE = 0.08
@@ -70,8 +78,10 @@ HAND_CLEARANCE = 0.08
 COM_AHEAD = 0.12
 """Where the stances put the CoM: this far (m, horizontally, towards the ladder) ahead of the
 soles' middle (0.22 m without it: one hand could not hold the body while the other moved)."""
-WAYPOINT_TIMES = {"sole": (0.0, 0.45, 0.85, 1.0), "hand": (0.0, 0.25, 0.75, 1.0)}
-"""When (fraction of the move) a foot or a hand reaches each of its move's four configurations."""
+WAYPOINT_TIMES = {"sole": (0.0, 0.45, 0.7, 1.0), "hand": (0.0, 0.25, 0.75, 1.0)}
+"""When (fraction of the move) a foot or a hand reaches each of its move's four configurations.
+A foot descends onto its rung over the last 30 % of its move: over the last 15 %, with a 5 mm
+sink, it struck the rung with up to 97 N against its load's force bound, still near zero."""
 UNLOAD_S, FOOT_MOVE_S, HAND_MOVE_S, LOAD_S, HOLD_S = 0.8, 2.0, 3.5, 0.5, 1.0
 """Phase durations (s): unloading a limb, moving a foot, moving a hand, loading it, and the
 holds at the start and the end (phases ``start`` and ``end``)."""
@@ -214,8 +224,8 @@ class Climb(Behaviour):
             for f in (robot.frames.pelvis, robot.frames.torso)
         ]
         self.posture = PostureTask(q0[7:].copy(), kp=GAINS["posture"], kd=kd["posture"])
-        contacts = [Contact(s, "line", mu=FOOT_MU, size=(0.0, FOOT_LY), f_min=FOOT_LOAD, level=np.eye(3)) for s in SOLES]
-        contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=HAND_FORCE) for h in ("l_hand", "r_hand")]
+        contacts = [Contact(s, "line", mu=FOOT_MU, size=(0.0, FOOT_LY), f_min=FOOT_LOAD + FOOT_MARGIN, level=np.eye(3)) for s in SOLES]
+        contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=HAND_FORCE, surface=np.eye(3)) for h in ("l_hand", "r_hand")]
         self.contact_of = {c.frame: c.name for c in contacts}
         held = tuple(c.name for c in contacts)
         self.sole_moments = {c.frame: SoleMomentTask(c) for c in contacts if c.frame in SOLES}
@@ -251,6 +261,7 @@ class Climb(Behaviour):
         self._robot_bodies = set(robot.frame_names)
         self.rungs_climbed, self.grasp_lost, self._struck = 0, False, False
         self.bound_ticks = self.ticks = 0
+        self._commanded: tuple[Phase, dict[str, tuple[float, float]]] | None = None
 
     @staticmethod
     def _touched(robot: Robot, sole: str) -> Callable[[Sensed], bool]:
@@ -269,7 +280,7 @@ class Climb(Behaviour):
         for name in phase.making:
             contact = self.contacts[name]
             if not abrupt and not contact.grasp and s < self.ramp:
-                contact.set_force_bounds(min(contact.f_min, FOOT_LOAD * smooth(s / self.ramp)[0]), contact.f_max)
+                contact.set_force_bounds(min(contact.f_min, (FOOT_LOAD + FOOT_MARGIN) * smooth(s / self.ramp)[0]), contact.f_max)
 
     def _move(self, phase: Phase) -> tuple[LimbMove, str]:
         """The move ``phase`` belongs to and its stage (the holds: the first move's start, the
@@ -314,28 +325,46 @@ class Climb(Behaviour):
 
     def observe(self, sim, phase: Phase, t: float) -> None:
         """Record the climb's metrics: the rungs both feet rose by, and each contact's force —
-        simulated, and as the phase bounds it — per phase kind (see :meth:`metrics`)."""
+        simulated, and as the phase bounds it — per phase kind (see :meth:`metrics`). The
+        simulator's forces are those of the step just taken, under the previous tick's command:
+        they are held to the bounds that command had (against this tick's, a force on a bound
+        ramped down by 1 N a tick, as an unloading sole's is, counted outside it: 2.3 % of the
+        ticks of four rungs, measured)."""
         self.ticks += 1
         points = [p for p in sim.contacts() if p.other not in self._robot_bodies]  # with the scene
         self._struck |= any(p.body not in self._limb_bodies.values() for p in points)
         rise = min(self.robot.frame_placement(s).translation[2] - self._sole_start[s] for s in SOLES)
         if not self._struck and all(self.contact_of[s] in phase.contacts for s in SOLES):
             self.rungs_climbed = max(self.rungs_climbed, int(np.floor(rise / self.ladder.rung_spacing + 0.1)))
+        commanded = self._commanded
+        self._commanded = phase, {name: self._required(name) for name in phase.contacts}
+        if commanded is not None:
+            self.bound_ticks += self._outside(sim, points, *commanded)
+
+    def _required(self, name: str) -> tuple[float, float]:
+        """The bounds (f_min, f_max), N, a contact's simulated force is held to at this tick:
+        its controller's, but a sole's least force ``FOOT_LOAD`` at most (``FOOT_MARGIN``)."""
+        contact = self.contacts[name]
+        return (contact.f_min if contact.grasp else min(contact.f_min, FOOT_LOAD)), contact.f_max
+
+    def _outside(self, sim, points: list, phase: Phase, bounds: dict[str, tuple[float, float]]) -> bool:
+        """Whether a simulated contact force left the ``bounds`` (name → (f_min, f_max), N) it was
+        commanded under in ``phase``; records each force per phase kind."""
         kind = " ".join(phase.name.split()[:2])
         outside = False
-        for name in phase.contacts:
+        for name, (f_min, f_max) in bounds.items():
             contact = self.contacts[name]
             if contact.grasp:
                 value = float(np.abs(sim.grasp_force(contact.frame)).max())
-                bad = value > contact.f_max + BOUND_TOLERANCE
+                bad = value > f_max + BOUND_TOLERANCE
                 self.grasp_lost |= bad and name not in phase.releasing and name not in phase.making
             else:
                 value = sum(float(p.force_world[2]) for p in points if p.body == self._limb_bodies[contact.frame])
-                bad = not contact.f_min - BOUND_TOLERANCE <= value <= contact.f_max + BOUND_TOLERANCE
+                bad = not f_min - BOUND_TOLERANCE <= value <= f_max + BOUND_TOLERANCE
             outside |= bad
             seen = self._forces.setdefault(kind, {}).setdefault(contact.frame, [np.inf, -np.inf])
             seen[:] = min(seen[0], value), max(seen[1], value)
-        self.bound_ticks += outside
+        return outside
 
     def metrics(self) -> dict:
         """``rungs_climbed`` (rungs by which both feet rose, measured while both stood and until
@@ -343,9 +372,11 @@ class Climb(Behaviour):
         ``grasp_lost`` (a held grasp's simulated force passed ``HAND_FORCE`` outside its release
         and making: the hand would have slipped), ``bound_violation_fraction`` (ticks where a
         simulated grasp force component, or a sole's normal force, left the bounds the phase
-        gives it, by more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
+        gives the command that produced it — a sole's least force ``FOOT_LOAD`` at most — by
+        more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
         kind and contact, the least and largest simulated force, N, beside its bound)."""
-        bounds = {c.frame: [self._f_min[name], self._f_max[name]] for name, c in self.contacts.items()}
+        bounds = {c.frame: [self._f_min[name] if c.grasp else min(self._f_min[name], FOOT_LOAD), self._f_max[name]]
+                  for name, c in self.contacts.items()}
         return {
             "rungs_climbed": self.rungs_climbed,
             "grasp_lost": self.grasp_lost,
