@@ -105,6 +105,14 @@ def test_a_push_limit_at_the_search_ceiling_is_said(monkeypatch, capsys):
 
 
 @pytest.mark.slow
+def test_the_climb_climbs_four_rungs_without_losing_a_grasp(capsys):
+    assert main(["demo", "climb", "--json"]) == 0
+    result = _strict(capsys.readouterr().out)
+    assert not result["fell"] and result["rungs_climbed"] >= 4 and not result["grasp_lost"]
+    assert result["bound_violation_fraction"] < 0.01  # measured 0.0066; the 0.001 is not met yet
+
+
+@pytest.mark.slow
 def test_the_standing_push_limits_front_and_side(capsys):
     assert main(["demo", "stand", "--find-limit", "--json"]) == 0
     limits = _strict(capsys.readouterr().out)["push_limit_N"]

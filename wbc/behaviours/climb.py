@@ -16,15 +16,19 @@ chain (:func:`plan_cycle`), so the arms that hold a rung keep their branch from 
 to the next, and the cycle ends on its first stance one rung up. Between them every reference
 (the limb's placement, the CoM, the pelvis and torso orientations, the joints) follows the same
 minimum-jerk blend, with its velocity and acceleration fed forward. A foot's move ends when the
-foot touches its rung (from its descent on), and its load ramps the sole's least force up with
-its largest (5.3).
+foot touches its rung (from its descent on), and its load ramps the sole's least force up over
+the whole load (5.3).
 
 The task hierarchy: the moving limb's placement; the CoM and the pitch of each held sole about
 its rung (a line contact holds no moment about its own line: without this level a sole rolls
-on its rung); the pelvis and torso orientations with the posture. Feet are line contacts across
-their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held; hands are grasps
-holding force and moment (MuJoCo's weld, ``Simulation(grasp_torque=True)``) within
-``HAND_FORCE`` N per component. With point (ball-joint) grasps the wrists, free about the grip,
+on its rung); each held sole's moments (:class:`SoleMomentTask`, 5.4.1: no twist, its pressure
+centred); the pelvis and torso orientations with the posture. Feet are line contacts across
+their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held (the controller keeps
+``FOOT_MARGIN`` above it); hands are grasps holding force and moment (MuJoCo's weld,
+``Simulation(grasp_torque=True)``) within ``HAND_FORCE`` N per world component. Measured on four
+rungs (``wbc demo climb --json``): the ticks outside those bounds are the first 30 ms of each
+sole's load (the foot made while still sinking into its rung at 0.07 m/s), the closing and the
+end of each grasp's ramps (the simulated weld 1–2 N off the command). With point (ball-joint) grasps the wrists, free about the grip,
 drifted to their limits and the climb fell in the second move (measured while building this).
 """
 
@@ -61,7 +65,7 @@ HAND_FORCE = 450.0
 grasp is welded to the rung: its contact frame is the world's, ``Contact(surface=...)``, the
 axes the simulated grasp force is measured in; bounded in the hand's axes instead, the
 commanded force sat on its bound in the hand's frame while a world component passed it, on
-2.6 % of the ticks of four rungs); the wrists' motors (20 N·m) bound the moment in fact (a
+2.7 % of the ticks of four rungs); the wrists' motors (20 N·m) bound the moment in fact (a
 5 N·m bound on it made the climb fall in its second move)."""
 FOOT_MU, FOOT_LY, FOOT_LOAD = 0.6, 0.04, 100.0
 """A sole across a rung: friction μ, the length (m) of the line its centre of pressure may use,
@@ -229,25 +233,25 @@ class Climb(Behaviour):
         self.contact_of = {c.frame: c.name for c in contacts}
         held = tuple(c.name for c in contacts)
         self.sole_moments = {c.frame: SoleMomentTask(c) for c in contacts if c.frame in SOLES}
-        pitch = tuple(t.name for t in (*self.sole_pitch.values(), *self.sole_moments.values()))
+        sole_tasks = tuple(t.name for t in (*self.sole_pitch.values(), *self.sole_moments.values()))
         rise = self.ladder.rung(1) - self.ladder.rung(0)
         self.moves: list[LimbMove] = []
-        phases = [Phase("start", HOLD_S, held, tasks=pitch)]
+        phases = [Phase("start", HOLD_S, held, tasks=sole_tasks)]
         for cycle in range(self.rungs):
             for limb, _, _ in CYCLE:
                 n = len(self.moves)
                 self.moves.append(limb_move(robot, limb, plan[limb], cycle * rise))
                 contact = self.contact_of[limb]
                 moving = HAND_MOVE_S if limb not in SOLES else FOOT_MOVE_S
-                others = tuple(p for p in pitch if not p.startswith(limb))
+                others = tuple(name for name in sole_tasks if not name.startswith(limb))
                 touched = self._touched(robot, limb) if limb in SOLES else None
                 phases += [
-                    Phase(f"unload {limb} {n}", UNLOAD_S, held, tasks=pitch, releasing=(contact,)),
+                    Phase(f"unload {limb} {n}", UNLOAD_S, held, tasks=sole_tasks, releasing=(contact,)),
                     Phase(f"move {limb} {n}", moving, tuple(c for c in held if c != contact), tasks=(self.limb_tasks[limb].name, *others),
                           ends_when=touched, earliest=WAYPOINT_TIMES["sole"][2] * moving if touched else 0.0),
-                    Phase(f"load {limb} {n}", LOAD_S, held, tasks=pitch, making=(contact,)),
+                    Phase(f"load {limb} {n}", LOAD_S, held, tasks=sole_tasks, making=(contact,)),
                 ]
-        phases.append(Phase("end", HOLD_S, held, tasks=pitch))
+        phases.append(Phase("end", HOLD_S, held, tasks=sole_tasks))
         levels = [list(self.limb_tasks.values()), [self.com, *self.sole_pitch.values()], list(self.sole_moments.values()),
                   [*self.trunk, self.posture]]
         optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values(), *self.sole_moments.values())]

@@ -1,5 +1,5 @@
 """wbc.behaviours.climb: the ladder climb of Ch. 5.4.4 — its plan, its references, and the first
-move of the humanoid climbing in MuJoCo (the whole climb is the demo's slow test)."""
+move of the humanoid climbing in MuJoCo (the whole climb is the demo's slow test, tests/wbc/test_demo.py)."""
 
 from __future__ import annotations
 
