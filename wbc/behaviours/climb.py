@@ -11,22 +11,31 @@ the robot itself by MuJoCo's distances) — the stance before, the limb lifted o
 (a foot straight up, ``FOOT_LIFT`` above the rung it goes to, ``FOOT_BACK`` behind; a hand
 ``HAND_CLEARANCE`` off the ladder), the limb above its new rung, the stance after — each with
 the CoM ``COM_AHEAD`` ahead of the soles, so the feet carry the weight and the hands balance it
-(5.44–5.49: the grasp forces stay inside their bounds). Between them every reference (the limb's
-placement, the CoM, the pelvis and torso orientations, the joints) follows the same
-minimum-jerk blend, with its velocity and acceleration fed forward.
+(5.44–5.49: the grasp forces stay inside their bounds). The configurations are solved as one
+chain (:func:`plan_cycle`), so the arms that hold a rung keep their branch from one configuration
+to the next, and the cycle ends on its first stance one rung up. Between them every reference
+(the limb's placement, the CoM, the pelvis and torso orientations, the joints) follows the same
+minimum-jerk blend, with its velocity and acceleration fed forward. A foot's move ends when the
+foot touches its rung (from its descent on), and its load ramps the sole's least force up over
+the whole load (5.3).
 
 The task hierarchy: the moving limb's placement; the CoM and the pitch of each held sole about
 its rung (a line contact holds no moment about its own line: without this level a sole rolls
-on its rung); the pelvis and torso orientations with the posture. Feet are line contacts across
-their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held; hands are grasps
-holding force and moment (MuJoCo's weld, ``Simulation(grasp_torque=True)``) within
-``HAND_FORCE`` N per component. With point (ball-joint) grasps the wrists, free about the grip,
+on its rung); each held sole's moments (:class:`SoleMomentTask`, 5.4.1: no twist, its pressure
+centred); the pelvis and torso orientations with the posture. Feet are line contacts across
+their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held (the controller keeps
+``FOOT_MARGIN`` above it); hands are grasps holding force and moment (MuJoCo's weld,
+``Simulation(grasp_torque=True)``) within ``HAND_FORCE`` N per world component. Measured on four
+rungs (``wbc demo climb --json``): the ticks outside those bounds are the first 30 ms of each
+sole's load (the foot made while still sinking into its rung at 0.07 m/s), the closing and the
+end of each grasp's ramps (the simulated weld 1–2 N off the command). With point (ball-joint) grasps the wrists, free about the grip,
 drifted to their limits and the climb fell in the second move (measured while building this).
 """
 
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,11 +43,12 @@ import pinocchio as pin
 
 from robots import Robot
 from robots.configurations import CLIMBING_LADDER, Ladder
+from tasks.base import Task, TaskRows
 from tasks.contact import Contact
 from tasks.limits import JointLimits, TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
-from wbc.behaviours.behaviour import Behaviour, Phase
-from wbc.behaviours.climb_stances import LIMB_FRAMES, Stance, StanceSolver
+from wbc.behaviours.behaviour import Behaviour, Phase, Sensed
+from wbc.behaviours.climb_stances import LIMB_FRAMES, Stance, StanceSolver, places
 from wbc.behaviours.gait import smooth
 from wbc.behaviours.runner import body_of
 
@@ -51,12 +61,20 @@ CYCLE = (
 """One climbing cycle: (limb frame, stance before, stance after) of each move, in order."""
 SOLES = ("l_sole", "r_sole")
 HAND_FORCE = 450.0
-"""Bound (N) of each component of a grasp's force and moment (N·m); the wrists' motors (20 N·m)
-bound the moment in fact (a 5 N·m bound on it made the climb fall in its second move)."""
+"""Bound (N) of each component of a grasp's force and moment (N·m), in the world's axes (the
+grasp is welded to the rung: its contact frame is the world's, ``Contact(surface=...)``, the
+axes the simulated grasp force is measured in; bounded in the hand's axes instead, the
+commanded force sat on its bound in the hand's frame while a world component passed it, on
+2.7 % of the ticks of four rungs); the wrists' motors (20 N·m) bound the moment in fact (a
+5 N·m bound on it made the climb fall in its second move)."""
 FOOT_MU, FOOT_LY, FOOT_LOAD = 0.6, 0.04, 100.0
 """A sole across a rung: friction μ, the length (m) of the line its centre of pressure may use,
 and the least normal force (N) it carries while held (so the hands never carry the body)."""
-FOOT_LIFT, FOOT_BACK, FOOT_SINK = 0.05, 0.03, 0.005
+FOOT_MARGIN = 5.0
+"""The controller holds a sole to ``FOOT_LOAD`` plus this (N), the metrics to ``FOOT_LOAD``: the
+commanded force sat on its least bound while the simulated one was up to 1.1 N below it (the
+model's and the simulator's contacts differ), on 0.2 % of the ticks of four rungs (measured)."""
+FOOT_LIFT, FOOT_BACK, FOOT_SINK = 0.05, 0.03, 0.003
 """A foot's path (m): lifted this far above the rung it goes to, this far behind the ladder's
 rungs, and aimed this far into the rung at touch-down (it lands on the rung, not above it)."""
 HAND_CLEARANCE = 0.08
@@ -64,15 +82,43 @@ HAND_CLEARANCE = 0.08
 COM_AHEAD = 0.12
 """Where the stances put the CoM: this far (m, horizontally, towards the ladder) ahead of the
 soles' middle (0.22 m without it: one hand could not hold the body while the other moved)."""
-WAYPOINT_TIMES = {"sole": (0.0, 0.45, 0.85, 1.0), "hand": (0.0, 0.25, 0.75, 1.0)}
-"""When (fraction of the move) a foot or a hand reaches each of its move's four configurations."""
+WAYPOINT_TIMES = {"sole": (0.0, 0.45, 0.7, 1.0), "hand": (0.0, 0.25, 0.75, 1.0)}
+"""When (fraction of the move) a foot or a hand reaches each of its move's four configurations.
+A foot descends onto its rung over the last 30 % of its move: over the last 15 %, with a 5 mm
+sink, it struck the rung with up to 97 N against its load's force bound, still near zero."""
 UNLOAD_S, FOOT_MOVE_S, HAND_MOVE_S, LOAD_S, HOLD_S = 0.8, 2.0, 3.5, 0.5, 1.0
 """Phase durations (s): unloading a limb, moving a foot, moving a hand, loading it, and the
 holds at the start and the end (phases ``start`` and ``end``)."""
 BOUND_TOLERANCE = 1.0
 """How far (N) a simulated force may pass its bound before it counts as outside it."""
-GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "posture": 300.0}
-"""Proportional gains (1/s²) of the tasks; each task is critically damped (K_d = 2√K_p)."""
+GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "posture": 50.0}
+"""Proportional gains (1/s²) of the tasks; each task is critically damped (K_d = 2√K_p). The
+posture is the lowest level, between configurations that the closed chain of the held limbs
+does not follow exactly; at 300 (on the plan before the chain) the bound violation fraction of
+one rung was 0.34, at 50 0.21 (measured)."""
+
+
+class SoleMomentTask(Task):
+    """A held sole's moments on its rung driven to zero: M_x, about the axis across the rung (its
+    centre of pressure in the middle of the line it stands on), and M_z, about its normal (no
+    twist) — the moment condition of 5.4.1 on a line contact. Its rows act on the contact's force
+    only (J = 0), so below the CoM it only spends internal forces. Without it the last level's
+    torque norm drove each sole's twist to its bound μ'·F_z and the held right foot turned 0.6 rad
+    on its rung during the second cycle's left hand move, the right hip yaw then resting on its
+    joint limit (measured)."""
+
+    def __init__(self, contact: Contact, name: str | None = None):
+        if contact.kind != "line" or not contact.rigid:
+            raise ValueError(f"sole moments: {contact.name!r} must be a rigid line contact")
+        self.contact, self.name, self.weight = contact, name or f"{contact.frame} moments", 1.0
+
+    def validate(self, robot: Robot) -> None:
+        self.contact.validate(robot)
+
+    def rows(self, robot: Robot) -> TaskRows:
+        force = np.zeros((2, self.contact.dim))
+        force[0, 3] = force[1, 4] = 1.0  # the line contact's rows are (F_x, F_y, F_z, M_x, M_z)
+        return TaskRows(self.name, np.zeros((2, robot.nv)), np.zeros(2), np.zeros(2), {self.contact.name: force})
 
 
 @dataclass(frozen=True)
@@ -109,32 +155,29 @@ def waypoints(limb: str, start: np.ndarray, end: np.ndarray, ladder: Ladder = CL
 @functools.cache
 def plan_cycle(xml: str, name: str = "humanoid") -> dict[str, tuple[np.ndarray, ...]]:
     """The four configurations of each move of ``CYCLE`` (limb frame → q before, lifted, above,
-    after) for the robot of MJCF text ``xml`` on ``CLIMBING_LADDER``, solved once per process
-    (about a minute); ``RuntimeError`` if a stance cannot be placed clear of the ladder."""
+    after) for the robot of MJCF text ``xml`` on ``CLIMBING_LADDER``, solved once per process;
+    ``RuntimeError`` if a stance cannot be placed clear of the ladder.
+
+    The configurations are solved as one chain, each from the stance its move starts from, so that the
+    arms holding a rung keep the branch (the elbow's swivel about the shoulder–wrist line) they
+    grasped with: solved from the IK alone, the stance after the right foot's move swung the
+    held left arm 2.3 rad (wrist yaw) from the waypoint before it, in the 0.3 s of the foot's
+    touch-down, and the climb lost its left foot there. The cycle closes on its first stance
+    one rung up (the ladder is uniform), so a second cycle starts where the first ended."""
     robot = Robot(name, xml)
     solver = StanceSolver(robot, CLIMBING_LADDER, com_ahead=COM_AHEAD)
-    stances: dict[Stance, np.ndarray] = {}
-    for _, before, after in CYCLE:
-        for stance in (before, after):
-            if stance not in stances:
-                previous = next(reversed(stances.values()), None)
-                try:
-                    stances[stance] = solver.solve(stance)
-                except RuntimeError:
-                    if previous is None:
-                        raise
-                    stances[stance] = solver.solve(stance, seed=previous)
-    data = robot.model.createData()
+    first = CYCLE[0][1]
+    stances = {first: solver.solve(first)}
     plan = {}
     for limb, before, after in CYCLE:
-        ends = []
-        for stance in (before, after):
-            pin.framesForwardKinematics(robot.model, data, stances[stance])
-            ends.append(data.oMf[robot.frame_id(limb)].translation.copy())
-        middle, seed = [], stances[before]
-        for point in waypoints(limb, *ends):
+        seed, middle = stances[before], []
+        for point in waypoints(limb, places(before)[limb], places(after)[limb]):
             seed = solver.solve(before, seed=seed, free={limb: point})
             middle.append(seed)
+        if after == first.shifted(1):
+            stances[after] = np.concatenate([stances[first][:3] + CLIMBING_LADDER.rung(1) - CLIMBING_LADDER.rung(0), stances[first][3:]])
+        else:
+            stances[after] = solver.solve(after, seed=stances[before])
         plan[limb] = (stances[before], *middle, stances[after])
     return plan
 
@@ -185,29 +228,33 @@ class Climb(Behaviour):
             for f in (robot.frames.pelvis, robot.frames.torso)
         ]
         self.posture = PostureTask(q0[7:].copy(), kp=GAINS["posture"], kd=kd["posture"])
-        contacts = [Contact(s, "line", mu=FOOT_MU, size=(0.0, FOOT_LY), f_min=FOOT_LOAD, level=np.eye(3)) for s in SOLES]
-        contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=HAND_FORCE) for h in ("l_hand", "r_hand")]
+        contacts = [Contact(s, "line", mu=FOOT_MU, size=(0.0, FOOT_LY), f_min=FOOT_LOAD + FOOT_MARGIN, level=np.eye(3)) for s in SOLES]
+        contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=HAND_FORCE, surface=np.eye(3)) for h in ("l_hand", "r_hand")]
         self.contact_of = {c.frame: c.name for c in contacts}
         held = tuple(c.name for c in contacts)
-        pitch = tuple(t.name for t in self.sole_pitch.values())
+        self.sole_moments = {c.frame: SoleMomentTask(c) for c in contacts if c.frame in SOLES}
+        sole_tasks = tuple(t.name for t in (*self.sole_pitch.values(), *self.sole_moments.values()))
         rise = self.ladder.rung(1) - self.ladder.rung(0)
         self.moves: list[LimbMove] = []
-        phases = [Phase("start", HOLD_S, held, tasks=pitch)]
+        phases = [Phase("start", HOLD_S, held, tasks=sole_tasks)]
         for cycle in range(self.rungs):
             for limb, _, _ in CYCLE:
                 n = len(self.moves)
                 self.moves.append(limb_move(robot, limb, plan[limb], cycle * rise))
                 contact = self.contact_of[limb]
                 moving = HAND_MOVE_S if limb not in SOLES else FOOT_MOVE_S
-                others = tuple(p for p in pitch if not p.startswith(limb))
+                others = tuple(name for name in sole_tasks if not name.startswith(limb))
+                touched = self._touched(robot, limb) if limb in SOLES else None
                 phases += [
-                    Phase(f"unload {limb} {n}", UNLOAD_S, held, tasks=pitch, releasing=(contact,)),
-                    Phase(f"move {limb} {n}", moving, tuple(c for c in held if c != contact), tasks=(self.limb_tasks[limb].name, *others)),
-                    Phase(f"load {limb} {n}", LOAD_S, held, tasks=pitch, making=(contact,)),
+                    Phase(f"unload {limb} {n}", UNLOAD_S, held, tasks=sole_tasks, releasing=(contact,)),
+                    Phase(f"move {limb} {n}", moving, tuple(c for c in held if c != contact), tasks=(self.limb_tasks[limb].name, *others),
+                          ends_when=touched, earliest=WAYPOINT_TIMES["sole"][2] * moving if touched else 0.0),
+                    Phase(f"load {limb} {n}", LOAD_S, held, tasks=sole_tasks, making=(contact,)),
                 ]
-        phases.append(Phase("end", HOLD_S, held, tasks=pitch))
-        levels = [list(self.limb_tasks.values()), [self.com, *self.sole_pitch.values()], [*self.trunk, self.posture]]
-        optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values())]
+        phases.append(Phase("end", HOLD_S, held, tasks=sole_tasks))
+        levels = [list(self.limb_tasks.values()), [self.com, *self.sole_pitch.values()], list(self.sole_moments.values()),
+                  [*self.trunk, self.posture]]
+        optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values(), *self.sole_moments.values())]
         surfaces = {self.contact_of[sole.frame]: sole.size for sole in robot.frames.soles.values()}
         super().__init__(robot, q0, contacts, levels, phases, optional=optional, limits=(TorqueLimits(), JointLimits()),
                          ramp=LOAD_S, ramp_force=HAND_FORCE, surfaces=surfaces)
@@ -218,6 +265,26 @@ class Climb(Behaviour):
         self._robot_bodies = set(robot.frame_names)
         self.rungs_climbed, self.grasp_lost, self._struck = 0, False, False
         self.bound_ticks = self.ticks = 0
+        self._commanded: tuple[Phase, dict[str, tuple[float, float]]] | None = None
+
+    @staticmethod
+    def _touched(robot: Robot, sole: str) -> Callable[[Sensed], bool]:
+        """A foot's move ends when its foot touches the scene (from its descent onto the rung
+        on): made at the end of its path while still above the rung, the controller held a
+        contact that was not there and the sole carried nothing for the first 30 ms of its
+        load (measured)."""
+        foot = body_of(robot, sole)
+        return lambda sensed: foot in sensed.touching
+
+    def bound_contacts(self, phase: Phase, s: float, abrupt: bool) -> None:
+        """The ramps of :meth:`Behaviour.bound_contacts`, but a sole being loaded has its least
+        force ``FOOT_LOAD`` ramped over the whole load (5.3), not reached with its largest as
+        that climbs to ``HAND_FORCE``: the simulated sole lagged the steeper ramp by 1–2 N."""
+        super().bound_contacts(phase, s, abrupt)
+        for name in phase.making:
+            contact = self.contacts[name]
+            if not abrupt and not contact.grasp and s < self.ramp:
+                contact.set_force_bounds(min(contact.f_min, (FOOT_LOAD + FOOT_MARGIN) * smooth(s / self.ramp)[0]), contact.f_max)
 
     def _move(self, phase: Phase) -> tuple[LimbMove, str]:
         """The move ``phase`` belongs to and its stage (the holds: the first move's start, the
@@ -262,28 +329,46 @@ class Climb(Behaviour):
 
     def observe(self, sim, phase: Phase, t: float) -> None:
         """Record the climb's metrics: the rungs both feet rose by, and each contact's force —
-        simulated, and as the phase bounds it — per phase kind (see :meth:`metrics`)."""
+        simulated, and as the phase bounds it — per phase kind (see :meth:`metrics`). The
+        simulator's forces are those of the step just taken, under the previous tick's command:
+        they are held to the bounds that command had (against this tick's, a force on a bound
+        ramped down by 1 N a tick, as an unloading sole's is, counted outside it: 2.3 % of the
+        ticks of four rungs, measured)."""
         self.ticks += 1
         points = [p for p in sim.contacts() if p.other not in self._robot_bodies]  # with the scene
         self._struck |= any(p.body not in self._limb_bodies.values() for p in points)
         rise = min(self.robot.frame_placement(s).translation[2] - self._sole_start[s] for s in SOLES)
         if not self._struck and all(self.contact_of[s] in phase.contacts for s in SOLES):
             self.rungs_climbed = max(self.rungs_climbed, int(np.floor(rise / self.ladder.rung_spacing + 0.1)))
+        commanded = self._commanded
+        self._commanded = phase, {name: self._required(name) for name in phase.contacts}
+        if commanded is not None:
+            self.bound_ticks += self._outside(sim, points, *commanded)
+
+    def _required(self, name: str) -> tuple[float, float]:
+        """The bounds (f_min, f_max), N, a contact's simulated force is held to at this tick:
+        its controller's, but a sole's least force ``FOOT_LOAD`` at most (``FOOT_MARGIN``)."""
+        contact = self.contacts[name]
+        return (contact.f_min if contact.grasp else min(contact.f_min, FOOT_LOAD)), contact.f_max
+
+    def _outside(self, sim, points: list, phase: Phase, bounds: dict[str, tuple[float, float]]) -> bool:
+        """Whether a simulated contact force left the ``bounds`` (name → (f_min, f_max), N) it was
+        commanded under in ``phase``; records each force per phase kind."""
         kind = " ".join(phase.name.split()[:2])
         outside = False
-        for name in phase.contacts:
+        for name, (f_min, f_max) in bounds.items():
             contact = self.contacts[name]
             if contact.grasp:
                 value = float(np.abs(sim.grasp_force(contact.frame)).max())
-                bad = value > contact.f_max + BOUND_TOLERANCE
+                bad = value > f_max + BOUND_TOLERANCE
                 self.grasp_lost |= bad and name not in phase.releasing and name not in phase.making
             else:
                 value = sum(float(p.force_world[2]) for p in points if p.body == self._limb_bodies[contact.frame])
-                bad = not contact.f_min - BOUND_TOLERANCE <= value <= contact.f_max + BOUND_TOLERANCE
+                bad = not f_min - BOUND_TOLERANCE <= value <= f_max + BOUND_TOLERANCE
             outside |= bad
             seen = self._forces.setdefault(kind, {}).setdefault(contact.frame, [np.inf, -np.inf])
             seen[:] = min(seen[0], value), max(seen[1], value)
-        self.bound_ticks += outside
+        return outside
 
     def metrics(self) -> dict:
         """``rungs_climbed`` (rungs by which both feet rose, measured while both stood and until
@@ -291,9 +376,11 @@ class Climb(Behaviour):
         ``grasp_lost`` (a held grasp's simulated force passed ``HAND_FORCE`` outside its release
         and making: the hand would have slipped), ``bound_violation_fraction`` (ticks where a
         simulated grasp force component, or a sole's normal force, left the bounds the phase
-        gives it, by more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
+        gives the command that produced it — a sole's least force ``FOOT_LOAD`` at most — by
+        more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
         kind and contact, the least and largest simulated force, N, beside its bound)."""
-        bounds = {c.frame: [self._f_min[name], self._f_max[name]] for name, c in self.contacts.items()}
+        bounds = {c.frame: [self._f_min[name] if c.grasp else min(self._f_min[name], FOOT_LOAD), self._f_max[name]]
+                  for name, c in self.contacts.items()}
         return {
             "rungs_climbed": self.rungs_climbed,
             "grasp_lost": self.grasp_lost,

@@ -1,5 +1,5 @@
 """wbc.behaviours.climb: the ladder climb of Ch. 5.4.4 — its plan, its references, and the first
-move of the humanoid climbing in MuJoCo (the whole climb is the demo's slow test)."""
+move of the humanoid climbing in MuJoCo (the whole climb is the demo's slow test, tests/wbc/test_demo.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 
 import robots
 from wbc.behaviours import run
-from wbc.behaviours.climb import CYCLE, FOOT_SINK, SOLES, Climb
+from wbc.behaviours.climb import CYCLE, FOOT_SINK, SOLES, Climb, SoleMomentTask
 from wbc.behaviours.climb_stances import places
 
 
@@ -36,6 +36,20 @@ def test_each_move_runs_from_its_stance_to_the_next(climb):
         np.testing.assert_allclose(done.configurations[-1], following.configurations[0])  # one stance hands over to the next
 
 
+def test_the_plan_keeps_the_held_arms_on_their_branch_and_closes_the_cycle(robot, climb):
+    arms = {h: [i for i, j in enumerate(robot.actuated_joints) if j.startswith(h[0] + "_") and j[2:].startswith(("shoulder", "elbow", "wrist"))]
+            for h in ("l_hand", "r_hand")}
+    for move in climb.moves:
+        for hand, joints in arms.items():
+            if hand == move.limb:
+                continue
+            steps = [np.abs(b[7:][joints] - a[7:][joints]).max() for a, b in zip(move.configurations, move.configurations[1:])]
+            assert max(steps) < 1.0, f"{move.limb}'s move swings the held {hand}'s arm {max(steps):.2f} rad"  # 2.3 rad unchained
+    first, last = climb.moves[0].configurations[0], climb.moves[-1].configurations[-1]
+    np.testing.assert_allclose(last[:3] - first[:3], climb.ladder.rung(1) - climb.ladder.rung(0), atol=1e-9)
+    np.testing.assert_allclose(last[3:], first[3:], atol=1e-9)  # the next cycle starts where this one ends
+
+
 def test_the_references_move_with_their_fed_forward_velocity(climb):
     phase = next(p for p in climb.phases if p.name.startswith("move l_hand"))
     h = 1e-4
@@ -60,6 +74,16 @@ def test_the_first_move_puts_the_left_foot_on_the_next_rung(robot, tmp_path, scr
     thighs = (shot[:, :, 2] > 110) & (shot[:, :, 2] - shot[:, :, 0] > 60)
     arrows = (shot[:, :, 0] > 150) & (shot[:, :, 1] < 70) & (shot[:, :, 2] < 70)
     assert thighs.sum() > 300 and arrows.sum() > 30, "no robot, or no force arrows, on the ladder"
+
+
+def test_a_sole_moment_task_asks_for_no_twist_and_a_centred_pressure(robot, climb):
+    sole = climb.contacts[climb.contact_of["l_sole"]]
+    rows = SoleMomentTask(sole).rows(robot)
+    f = np.array([10.0, 20.0, -300.0, 4.0, -3.0])  # F_x, F_y, F_z, M_x, M_z on the rung
+    np.testing.assert_allclose(rows.force[sole.name] @ f, [4.0, -3.0])
+    assert not rows.J.any() and not rows.desired.any()  # on the forces only, towards zero
+    with pytest.raises(ValueError, match="line contact"):
+        SoleMomentTask(climb.contacts[climb.contact_of["l_hand"]])
 
 
 def test_bad_climbs_are_refused(robot):
