@@ -92,3 +92,30 @@ class InternalForceTask(Task):
             block[4, :3] = half * (Rt @ joining)
             force[contact.name] = block[:, list(ROWS[contact.kind])]
         return TaskRows(self.name, np.zeros((DIM, robot.nv)), np.zeros(DIM), self.target.copy(), force)
+
+
+class LineMomentTask(Task):
+    """A line contact's two moments driven to zero (Ch. 5.4.1's moment condition on a line): M_x,
+    about the axis across the line (its centre of pressure in the middle of the line), and M_z,
+    about its normal (no twist). Its rows act on the contact's force only (J = 0): below the
+    motion levels that keep the contact's own balance it spends only internal forces. A foot
+    across a ladder's rung is such a contact (``wbc.behaviours.climb``)."""
+
+    def __init__(self, contact: Contact, weight: float = 1.0, name: str | None = None):
+        if contact.kind != "line" or not contact.rigid:
+            kind = contact.kind if contact.rigid else f"compliant {contact.kind}"
+            raise ValueError(f"LineMomentTask: contact {contact.name!r} must be a rigid line contact, got a {kind} contact")
+        self.name = name or f"{contact.name} moments"
+        check_weight(self.name, weight)
+        self.contact, self.weight = contact, float(weight)
+        axes = ROWS["line"]
+        self._force = np.zeros((2, contact.dim))
+        self._force[0, axes.index(3)] = self._force[1, axes.index(5)] = 1.0  # M_x, M_z among the line's rows
+
+    def validate(self, robot: Robot) -> None:
+        self.contact.validate(robot)
+
+    def rows(self, robot: Robot) -> TaskRows:
+        """Rows 0 · q̈ + [M_x, M_z] of f_c = 0 (N·m)."""
+        return TaskRows(self.name, np.zeros((2, robot.nv)), np.zeros(2), np.zeros(2), {self.contact.name: self._force.copy()})
+

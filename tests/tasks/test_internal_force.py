@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tasks.contact import Contact
-from tasks.internal_force import InternalForceTask
+from tasks.internal_force import InternalForceTask, LineMomentTask
 from wbc.stacks import feet
 
 
@@ -56,3 +56,26 @@ def test_bad_input_is_refused(load_robot):
     task = InternalForceTask(left, right)
     with pytest.raises(ValueError, match="give them in forces"):
         task.rows(load_robot("humanoid")).residual(np.zeros(load_robot("humanoid").nv))
+
+
+def test_line_moment_rows_are_the_line_contact_moments(load_robot):
+    robot = load_robot("humanoid")
+    sole = Contact("l_sole", "line", size=(0.0, 0.04))
+    rows = LineMomentTask(sole).rows(robot)
+    f = np.array([10.0, 20.0, -300.0, 4.0, -3.0])  # F_x, F_y, F_z, M_x, M_z on the line
+    np.testing.assert_allclose(rows.force[sole.name] @ f, [4.0, -3.0])
+    assert rows.J.shape == (2, robot.nv) and not rows.J.any() and not rows.desired.any()
+
+
+@pytest.mark.parametrize(
+    "contact, weight, match",
+    [
+        (Contact("l_sole", "plane", size=(0.2, 0.1)), 1.0, "rigid line contact, got a plane"),
+        (Contact("l_sole", "line", size=(0.0, 0.04), stiffness=1e4), 1.0, "got a compliant line"),
+        (Contact("l_sole", "line", size=(0.0, 0.04)), 0.0, "weight must be finite and > 0"),
+    ],
+)
+def test_line_moment_bad_input_is_refused(contact, weight, match):
+    with pytest.raises(ValueError, match=match):
+        LineMomentTask(contact, weight=weight)
+

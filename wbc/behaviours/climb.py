@@ -21,7 +21,7 @@ the whole load (5.3).
 
 The task hierarchy: the moving limb's placement; the CoM and the pitch of each held sole about
 its rung (a line contact holds no moment about its own line: without this level a sole rolls
-on its rung); each held sole's moments (:class:`SoleMomentTask`, 5.4.1: no twist, its pressure
+on its rung); each held sole's moments (:class:`~tasks.internal_force.LineMomentTask`, 5.4.1: no twist, its pressure
 centred); the pelvis and torso orientations with the posture. Feet are line contacts across
 their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held (the controller keeps
 ``FOOT_MARGIN`` above it); hands are grasps holding force and moment (MuJoCo's weld,
@@ -43,8 +43,8 @@ import pinocchio as pin
 
 from robots import Robot
 from robots.configurations import CLIMBING_LADDER, Ladder
-from tasks.base import Task, TaskRows
 from tasks.contact import Contact
+from tasks.internal_force import LineMomentTask
 from tasks.limits import JointLimits, TorqueLimits
 from tasks.motion import CoMTask, FrameTask, PostureTask
 from wbc.behaviours.behaviour import Behaviour, Phase, Sensed
@@ -96,29 +96,6 @@ GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "postu
 posture is the lowest level, between configurations that the closed chain of the held limbs
 does not follow exactly; at 300 (on the plan before the chain) the bound violation fraction of
 one rung was 0.34, at 50 0.21 (measured)."""
-
-
-class SoleMomentTask(Task):
-    """A held sole's moments on its rung driven to zero: M_x, about the axis across the rung (its
-    centre of pressure in the middle of the line it stands on), and M_z, about its normal (no
-    twist) — the moment condition of 5.4.1 on a line contact. Its rows act on the contact's force
-    only (J = 0), so below the CoM it only spends internal forces. Without it the last level's
-    torque norm drove each sole's twist to its bound μ'·F_z and the held right foot turned 0.6 rad
-    on its rung during the second cycle's left hand move, the right hip yaw then resting on its
-    joint limit (measured)."""
-
-    def __init__(self, contact: Contact, name: str | None = None):
-        if contact.kind != "line" or not contact.rigid:
-            raise ValueError(f"sole moments: {contact.name!r} must be a rigid line contact")
-        self.contact, self.name, self.weight = contact, name or f"{contact.frame} moments", 1.0
-
-    def validate(self, robot: Robot) -> None:
-        self.contact.validate(robot)
-
-    def rows(self, robot: Robot) -> TaskRows:
-        force = np.zeros((2, self.contact.dim))
-        force[0, 3] = force[1, 4] = 1.0  # the line contact's rows are (F_x, F_y, F_z, M_x, M_z)
-        return TaskRows(self.name, np.zeros((2, robot.nv)), np.zeros(2), np.zeros(2), {self.contact.name: force})
 
 
 @dataclass(frozen=True)
@@ -232,7 +209,10 @@ class Climb(Behaviour):
         contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=HAND_FORCE, surface=np.eye(3)) for h in ("l_hand", "r_hand")]
         self.contact_of = {c.frame: c.name for c in contacts}
         held = tuple(c.name for c in contacts)
-        self.sole_moments = {c.frame: SoleMomentTask(c) for c in contacts if c.frame in SOLES}
+        # Without the sole moments' level the last level's torque norm drove each sole's twist to its
+        # bound μ'·F_z, and the held right foot turned 0.6 rad on its rung during the second cycle's
+        # left hand move, the right hip yaw then on its joint limit (measured).
+        self.sole_moments = {c.frame: LineMomentTask(c, name=f"{c.frame} moments") for c in contacts if c.frame in SOLES}
         sole_tasks = tuple(t.name for t in (*self.sole_pitch.values(), *self.sole_moments.values()))
         rise = self.ladder.rung(1) - self.ladder.rung(0)
         self.moves: list[LimbMove] = []

@@ -8,7 +8,7 @@ import pytest
 
 import robots
 from wbc.behaviours import run
-from wbc.behaviours.climb import CYCLE, FOOT_SINK, SOLES, Climb, SoleMomentTask
+from wbc.behaviours.climb import CYCLE, FOOT_SINK, SOLES, Climb
 from wbc.behaviours.climb_stances import places
 
 
@@ -76,14 +76,11 @@ def test_the_first_move_puts_the_left_foot_on_the_next_rung(robot, tmp_path, scr
     assert thighs.sum() > 300 and arrows.sum() > 30, "no robot, or no force arrows, on the ladder"
 
 
-def test_a_sole_moment_task_asks_for_no_twist_and_a_centred_pressure(robot, climb):
-    sole = climb.contacts[climb.contact_of["l_sole"]]
-    rows = SoleMomentTask(sole).rows(robot)
-    f = np.array([10.0, 20.0, -300.0, 4.0, -3.0])  # F_x, F_y, F_z, M_x, M_z on the rung
-    np.testing.assert_allclose(rows.force[sole.name] @ f, [4.0, -3.0])
-    assert not rows.J.any() and not rows.desired.any()  # on the forces only, towards zero
-    with pytest.raises(ValueError, match="line contact"):
-        SoleMomentTask(climb.contacts[climb.contact_of["l_hand"]])
+def test_each_held_sole_has_its_moments_driven_to_zero(climb):
+    """The climb's sole-moment level: one LineMomentTask per sole, on that sole's contact."""
+    assert set(climb.sole_moments) == set(SOLES)
+    for frame, task in climb.sole_moments.items():
+        assert task.contact is climb.contacts[climb.contact_of[frame]]
 
 
 def test_bad_climbs_are_refused(robot):
