@@ -4,7 +4,8 @@ The coordinates are the walking ones. The CoM's vertical trajectory goes down in
 up on a quintic that leaves the ground at ``takeoff_speed`` m/s with the acceleration of gravity,
 so that the planned contact forces fall smoothly to zero at take-off (5.3: the force is zero when
 the contacts leave the dynamics); in the air the CoM cannot be controlled and is left out of the stack, while the
-soles are held under it at their standing distance, ready to land where they took off. Flight
+soles are held under it at their standing distance, ready to land where they took off, and the
+arms at their standing posture. Flight
 ends when the simulator reports a sole on the ground; landing makes both contacts with their
 force bounds ramped up and the CoM on very low gains (the robot is compliant and does not
 bounce), then the gains return to the standing ones.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from robots import Robot
+from tasks.motion import PostureTask
 from wbc.behaviours.behaviour import Behaviour, Phase, Sensed
 from wbc.behaviours.body import HumanoidTasks
 from wbc.behaviours.gait import SIDES, blend, smooth
@@ -22,6 +24,8 @@ from wbc.behaviours.lipm import GRAVITY
 
 LANDING_GAINS = (25.0, 10.0)
 """CoM K_p (1/s²), K_d (1/s) at landing: very low, as the thesis asks."""
+ARMS_HOLD = "arms hold"
+"""The flight's task holding the arms at their standing posture, in the first level."""
 TUCK_TIME = 0.15
 """How long (s) the soles take after take-off to draw up to their standing distance below the CoM."""
 
@@ -88,7 +92,7 @@ class Jump(Behaviour):
             Phase("stand", 0.5, both, tasks=on_both),
             Phase("squat", squat_time, both, tasks=on_both),
             Phase("thrust", thrust_time, both, tasks=on_both),
-            Phase("flight", 0.6, (), tasks=soles, ends_when=landed, earliest=0.05),
+            Phase("flight", 0.6, (), tasks=(*soles, ARMS_HOLD), ends_when=landed, earliest=0.05),
             Phase("landing", 0.6, both, tasks=on_both, making=both),
             Phase("standing", stand_time, both, tasks=on_both),
         ]
@@ -99,10 +103,17 @@ class Jump(Behaviour):
         # feet's internal forces sit there too, on both feet: the landing cannot meet that level,
         # which otherwise spent them at flipping vertices (``body.INTERNAL_WEIGHT``).
         hip, *others = body.orientations
+        # In the air the arms are held in the first level: with the hip orientation and the
+        # soles unreachable in the first airborne ticks, that level otherwise swung the arms
+        # between their acceleration bounds for ~25 ms, the shoulders' torques alternating
+        # between ±88 N·m tick to tick (measured: 14 airborne ticks stepped by more than 50 N·m;
+        # with the hold none by more than 10 after the first).
+        arms = body.arms
+        hold = PostureTask(arms.target.copy(), joints=arms.joints, kp=arms.kp, kd=arms.kd, name=ARMS_HOLD)
         super().__init__(
             robot, q0, list(body.contacts.values()),
-            [[body.com, hip, *body.soles.values(), body.internal], [*others, body.arms], [body.posture]],
-            phases, optional=["com", internal, *soles], ramp=0.1, ramp_force=2.5 * weight, surfaces=body.surfaces,
+            [[body.com, hip, *body.soles.values(), body.internal, hold], [*others, body.arms], [body.posture]],
+            phases, optional=["com", internal, *soles, ARMS_HOLD], ramp=0.1, ramp_force=2.5 * weight, surfaces=body.surfaces,
         )
         self._touchdown: float | None = None  # the CoM height (m) when the soles landed
 

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import robots
 from wbc.behaviours import Push, run
+from wbc.controller import Controller
 from wbc.behaviours.jump import Jump
 from wbc.behaviours.stand import Stand
 
@@ -27,8 +29,20 @@ def test_a_push_that_topples_the_robot_is_reported_as_a_fall(robot):
     assert result["fell"] is True and 1.0 < result["fell_at_s"] < 2.5
 
 
-def test_the_jump_leaves_the_ground_lands_and_stands(robot):
+def test_the_jump_leaves_the_ground_lands_and_stands(robot, monkeypatch):
+    airborne = []  # (t, tau) of every tick without a contact
+    tick = Controller.tick
+
+    def recording(self, q, v, t=0.0, *args, **kwargs):
+        command = tick(self, q, v, t, *args, **kwargs)
+        if not self.stack.contacts:
+            airborne.append(command.tau.copy())
+        return command
+
+    monkeypatch.setattr(Controller, "tick", recording)
     result = run(Jump(robot))
+    steps = np.abs(np.diff(airborne, axis=0)).max(axis=1)
+    assert len(airborne) > 100 and steps.max() < 20.0  # N·m; the arms chattered at ±88 N·m before their hold
     assert result["fell"] is False
     assert result["jump_height_m"] >= 0.08
     assert result["torque_jump_max"] < 250.0  # 447 N·m at landing before the feet's internal forces had a task
