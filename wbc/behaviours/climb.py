@@ -152,17 +152,22 @@ def plan_cycle(xml: str, name: str = "humanoid") -> dict[str, tuple[np.ndarray, 
             seed = solver.solve(before, seed=seed, free={limb: point})
             middle.append(seed)
         if after == first.shifted(1):
-            stances[after] = np.concatenate([stances[first][:3] + CLIMBING_LADDER.rung(1) - CLIMBING_LADDER.rung(0), stances[first][3:]])
+            stances[after] = raised(stances[first], CLIMBING_LADDER.rung(1) - CLIMBING_LADDER.rung(0))
         else:
             stances[after] = solver.solve(after, seed=stances[before])
         plan[limb] = (stances[before], *middle, stances[after])
     return plan
 
 
+def raised(q: np.ndarray, rise: np.ndarray) -> np.ndarray:
+    """The configuration q (nq) with its floating base moved by ``rise`` (3, m)."""
+    return np.concatenate([q[:3] + rise, q[3:]])
+
+
 def limb_move(robot: Robot, limb: str, configurations: tuple[np.ndarray, ...], rise: np.ndarray) -> LimbMove:
     """The :class:`LimbMove` of ``limb`` through ``configurations``, raised by ``rise`` (m)."""
     data = robot.model.createData()
-    shifted = tuple(np.concatenate([q[:3] + rise, q[3:]]) for q in configurations)
+    shifted = tuple(raised(q, rise) for q in configurations)
     coms, placements, trunk = [], [], []
     for q in shifted:
         coms.append(pin.centerOfMass(robot.model, data, q).copy())
@@ -264,7 +269,7 @@ class Climb(Behaviour):
         for name in phase.making:
             contact = self.contacts[name]
             if not abrupt and not contact.grasp and s < self.ramp:
-                contact.set_force_bounds(min(contact.f_min, (FOOT_LOAD + FOOT_MARGIN) * smooth(s / self.ramp)[0]), contact.f_max)
+                contact.set_force_bounds(min(contact.f_min, self._f_min[name] * smooth(s / self.ramp)[0]), contact.f_max)
 
     def _move(self, phase: Phase) -> tuple[LimbMove, str]:
         """The move ``phase`` belongs to and its stage (the holds: the first move's start, the
@@ -326,10 +331,9 @@ class Climb(Behaviour):
             self.bound_ticks += self._outside(sim, points, *commanded)
 
     def _required(self, name: str) -> tuple[float, float]:
-        """The bounds (f_min, f_max), N, a contact's simulated force is held to at this tick:
-        its controller's, but a sole's least force ``FOOT_LOAD`` at most (``FOOT_MARGIN``)."""
+        """The bounds (f_min, f_max), N, a contact's simulated force is held to at this tick."""
         contact = self.contacts[name]
-        return (contact.f_min if contact.grasp else min(contact.f_min, FOOT_LOAD)), contact.f_max
+        return _metric_bounds(contact, contact.f_min, contact.f_max)
 
     def _outside(self, sim, points: list, phase: Phase, bounds: dict[str, tuple[float, float]]) -> bool:
         """Whether a simulated contact force left the ``bounds`` (name → (f_min, f_max), N) it was
@@ -359,8 +363,7 @@ class Climb(Behaviour):
         gives the command that produced it — a sole's least force ``FOOT_LOAD`` at most — by
         more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
         kind and contact, the least and largest simulated force, N, beside its bound)."""
-        bounds = {c.frame: [self._f_min[name] if c.grasp else min(self._f_min[name], FOOT_LOAD), self._f_max[name]]
-                  for name, c in self.contacts.items()}
+        bounds = {c.frame: list(_metric_bounds(c, self._f_min[name], self._f_max[name])) for name, c in self.contacts.items()}
         return {
             "rungs_climbed": self.rungs_climbed,
             "grasp_lost": self.grasp_lost,
@@ -370,3 +373,11 @@ class Climb(Behaviour):
                 for kind, forces in self._forces.items()
             },
         }
+
+
+def _metric_bounds(contact: Contact, f_min: float, f_max: float) -> tuple[float, float]:
+    """The bounds (N) the metrics hold a contact's simulated force to, given its controller's:
+    the same, but a sole's least force ``FOOT_LOAD`` at most (the controller keeps
+    ``FOOT_MARGIN`` above it)."""
+    return (f_min if contact.grasp else min(f_min, FOOT_LOAD)), f_max
+

@@ -43,7 +43,7 @@ import numpy as np
 
 from tasks.stack import Stack
 from wbc.formulation import TickProblem
-from wbc.hqp.certificate import CERTIFIED_SLACK, FEASIBILITY, Certificate, guesses, polish, refine
+from wbc.hqp.certificate import FEASIBILITY, Certificate, active_set, guesses, polish, refine
 from wbc.hqp.constraints import hard_constraints
 from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
 from wbc.hqp.qp import DIRECT, QPSolver, fallback_solver
@@ -278,9 +278,7 @@ class HierarchicalQP:
 
     def _remember(self, index: int, movable: np.ndarray, C, l, u, z: np.ndarray) -> None:
         """Keep the stage's active set (as masks over level 0's inequality rows) for the next tick."""
-        Cz = C @ z
-        at_upper = u - Cz <= CERTIFIED_SLACK
-        at_lower = (Cz - l <= CERTIFIED_SLACK) & ~at_upper
+        at_upper, at_lower = active_set(C, l, u, z)
         if not movable.all():
             at_upper, at_lower = _spread(at_upper, movable), _spread(at_lower, movable)
         self._memory[index] = (at_upper, at_lower)
@@ -353,10 +351,7 @@ def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[
     its arrays lie in memory (measured: one stage QP solved 20 times in one process, fresh
     workspaces, gave points up to 1.8e-7 apart; two runs of the same push demo fell 1 ms apart).
     Its active set is repeatable, and so is this point."""
-    Cz = C @ z
-    upper = u - Cz <= CERTIFIED_SLACK
-    lower = (Cz - l <= CERTIFIED_SLACK) & ~upper
-    candidate, found = polish(M, r, C, l, u, np.zeros(z.shape[0]), [(upper, lower)])
+    candidate, found = polish(M, r, C, l, u, np.zeros(z.shape[0]), [active_set(C, l, u, z)])
     if found.ok:
         return candidate, found
     if not certificate.ok and found.violation <= FEASIBILITY and found.stationarity <= 10.0 * certificate.stationarity:

@@ -76,14 +76,18 @@ def certify(M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.nd
     return Certificate(violation, float(unbalanced) / (math.sqrt(float(np.einsum("ij,ij->", M, M))) * remaining))
 
 
+def active_set(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, slack: float = CERTIFIED_SLACK) -> ActiveSet:
+    """The rows of z within ``slack`` of their upper bound, and of their lower one (a row at both,
+    an equality, counts as at its upper)."""
+    Cz = C @ z
+    upper = u - Cz <= slack
+    return upper, (Cz - l <= slack) & ~upper
+
+
 def guesses(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, dual: np.ndarray | None) -> list[ActiveSet]:
     """Active sets a solver's point z (and its multipliers ``dual``) suggest: the rows within
     each of ``ACTIVE_SLACKS`` of a bound, and the rows with a nonzero multiplier."""
-    Cz = C @ z
-    sets = []
-    for slack in ACTIVE_SLACKS:
-        upper = u - Cz <= slack
-        sets.append((upper, (Cz - l <= slack) & ~upper))
+    sets = [active_set(C, l, u, z, slack) for slack in ACTIVE_SLACKS]
     if dual is not None:
         scale = max(1.0, float(np.abs(dual).max(initial=0.0)))
         sets.append(((dual > 1e-9 * scale) & np.isfinite(u), (dual < -1e-9 * scale) & np.isfinite(l)))
@@ -119,9 +123,7 @@ def refine(
     """Primal active-set iterations from z (feasible, or nearly: a row it breaks joins the
     working set and is met exactly by the next step). Returns the point, its certificate and
     the iterations taken."""
-    Cz = C @ z
-    upper, lower = u - Cz <= CERTIFIED_SLACK, Cz - l <= CERTIFIED_SLACK
-    lower &= ~upper
+    upper, lower = active_set(C, l, u, z)
     for iteration in range(REFINE_ITERATIONS):
         active = upper | lower
         target = _least_squares_on(M, r, C[active], np.where(upper, u, l)[active], z)
