@@ -25,11 +25,11 @@ on its rung); each held sole's moments (:class:`~tasks.internal_force.LineMoment
 centred); the pelvis and torso orientations with the posture. Feet are line contacts across
 their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held (the controller keeps
 ``FOOT_MARGIN`` above it); hands are grasps holding force and moment (MuJoCo's weld,
-``Simulation(grasp_torque=True)``) within ``HAND_FORCE`` N per world component. Measured on four
-rungs (``wbc demo climb --json``): the ticks outside those bounds are the first 30 ms of each
-sole's load (the foot made while still sinking into its rung at 0.07 m/s), the closing and the
-end of each grasp's ramps (the simulated weld 1–2 N off the command). With point (ball-joint) grasps the wrists, free about the grip,
-drifted to their limits and the climb fell in the second move (measured while building this).
+``Simulation(grasp_torque=True)``) within ``HAND_FORCE`` N per world component. The controller
+holds each command ``FORCE_MARGIN`` inside its bounds, and the metrics check a contact being made
+against its own bounds, not against its load's ramp (:meth:`Climb.bound_contacts`). With point
+(ball-joint) grasps the wrists, free about the grip, drifted to their limits and the climb fell
+in the second move (measured while building this).
 """
 
 from __future__ import annotations
@@ -89,6 +89,15 @@ sink, it struck the rung with up to 97 N against its load's force bound, still n
 UNLOAD_S, FOOT_MOVE_S, HAND_MOVE_S, LOAD_S, HOLD_S = 0.8, 2.0, 3.5, 0.5, 1.0
 """Phase durations (s): unloading a limb, moving a foot, moving a hand, loading it, and the
 holds at the start and the end (phases ``start`` and ``end``)."""
+FORCE_MARGIN = 2.0
+"""How far (N) inside each contact's largest force the controller holds its command: on its
+bound as that was ramped down, the simulated force passed the command by 1.0–2.2 N (a grasp's
+weld on 11 ticks of one rung, a sole starting its unload at 452 N on 45 ticks of four; measured)."""
+START_SINK = 0.9e-3
+"""How far (m) below the plan's first stance the simulation starts, its soles that far into their
+rungs: started on the rungs' surface, the robot fell onto them, its soles carrying nothing for the
+first 6 ms, and settled 1.2 mm lower (measured; below 1 mm, the start-up check of penetrations
+stays quiet)."""
 BOUND_TOLERANCE = 1.0
 """How far (N) a simulated force may pass its bound before it counts as outside it."""
 GAINS = {"limb": 400.0, "com": 60.0, "sole pitch": 100.0, "trunk": 100.0, "posture": 50.0}
@@ -241,7 +250,8 @@ class Climb(Behaviour):
                   [*self.trunk, self.posture]]
         optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values(), *self.sole_moments.values())]
         surfaces = {self.contact_of[sole.frame]: sole.size for sole in robot.frames.soles.values()}
-        super().__init__(robot, q0, contacts, levels, phases, optional=optional, limits=(TorqueLimits(), JointLimits()),
+        start = raised(q0, np.array([0.0, 0.0, -START_SINK]))
+        super().__init__(robot, start, contacts, levels, phases, optional=optional, limits=(TorqueLimits(), JointLimits()),
                          ramp=LOAD_S, ramp_force=HAND_FORCE, surfaces=surfaces)
         self._start_offset: tuple[np.ndarray, np.ndarray] | None = None
         self._sole_start = {s: float(robot.frame_placement(s).translation[2]) for s in SOLES}
@@ -251,6 +261,9 @@ class Climb(Behaviour):
         self.rungs_climbed, self.grasp_lost, self._struck = 0, False, False
         self.bound_ticks = self.ticks = 0
         self._commanded: tuple[Phase, dict[str, tuple[float, float]]] | None = None
+        self.checked_bounds: dict[str, tuple[float, float]] = {}
+        """The bounds (f_min, f_max), N, the metrics hold each held contact's simulated force to, set
+        by :meth:`bound_contacts` each tick."""
 
     @staticmethod
     def _touched(robot: Robot, sole: str) -> Callable[[Sensed], bool]:
@@ -262,14 +275,32 @@ class Climb(Behaviour):
         return lambda sensed: foot in sensed.touching
 
     def bound_contacts(self, phase: Phase, s: float, abrupt: bool) -> None:
-        """The ramps of :meth:`Behaviour.bound_contacts`, but a sole being loaded has its least
-        force ``FOOT_LOAD`` ramped over the whole load (5.3), not reached with its largest as
-        that climbs to ``HAND_FORCE``: the simulated sole lagged the steeper ramp by 1–2 N."""
+        """The ramps of :meth:`Behaviour.bound_contacts`, with two changes, and the bounds the
+        metrics hold each contact's simulated force to at this tick (:func:`_metric_bounds`).
+
+        * A sole being loaded has its least force ``FOOT_LOAD`` ramped over the whole load
+          (5.3), not reached with its largest as that climbs to ``HAND_FORCE``: the simulated
+          sole lagged the steeper ramp by 1–2 N.
+        * Each contact's command is held ``FORCE_MARGIN`` inside its largest force.
+
+        The metrics hold a contact being made to its own bounds (its contact conditions, the
+        boundaries of 5.2.3), not to the ramp its command rises along: the ramp limits the force
+        the controller adds (5.3), and a foot that touches its rung while still moving into it
+        carries its impact on top, up to 34 N for the first ~30 ms of its load (measured on one
+        rung, ``wbc demo climb --rungs 1``; ``contact_forces`` reports it per phase)."""
         super().bound_contacts(phase, s, abrupt)
-        for name in phase.making:
+        for name in phase.contacts:
             contact = self.contacts[name]
-            if not abrupt and not contact.grasp and s < self.ramp:
-                contact.set_force_bounds(min(contact.f_min, self._f_min[name] * smooth(s / self.ramp)[0]), contact.f_max)
+            f_min, f_max = contact.f_min, contact.f_max
+            making = not abrupt and name in phase.making and s < self.ramp
+            if making and not contact.grasp:
+                f_min = min(f_min, self._f_min[name] * smooth(s / self.ramp)[0])
+            least, largest = _metric_bounds(contact, f_min, self._f_max[name] if making else f_max)
+            f_max = max(f_max - FORCE_MARGIN, 0.0)
+            f_min = min(f_min, f_max)
+            self.checked_bounds[name] = min(least, f_max), largest
+            if (f_min, f_max) != (contact.f_min, contact.f_max):
+                contact.set_force_bounds(f_min, f_max)
 
     def _move(self, phase: Phase) -> tuple[LimbMove, str]:
         """The move ``phase`` belongs to and its stage (the holds: the first move's start, the
@@ -326,14 +357,9 @@ class Climb(Behaviour):
         if not self._struck and all(self.contact_of[s] in phase.contacts for s in SOLES):
             self.rungs_climbed = max(self.rungs_climbed, int(np.floor(rise / self.ladder.rung_spacing + 0.1)))
         commanded = self._commanded
-        self._commanded = phase, {name: self._required(name) for name in phase.contacts}
+        self._commanded = phase, {name: self.checked_bounds[name] for name in phase.contacts}
         if commanded is not None:
             self.bound_ticks += self._outside(sim, points, *commanded)
-
-    def _required(self, name: str) -> tuple[float, float]:
-        """The bounds (f_min, f_max), N, a contact's simulated force is held to at this tick."""
-        contact = self.contacts[name]
-        return _metric_bounds(contact, contact.f_min, contact.f_max)
 
     def _outside(self, sim, points: list, phase: Phase, bounds: dict[str, tuple[float, float]]) -> bool:
         """Whether a simulated contact force left the ``bounds`` (name → (f_min, f_max), N) it was
@@ -360,8 +386,9 @@ class Climb(Behaviour):
         ``grasp_lost`` (a held grasp's simulated force passed ``HAND_FORCE`` outside its release
         and making: the hand would have slipped), ``bound_violation_fraction`` (ticks where a
         simulated grasp force component, or a sole's normal force, left the bounds the phase
-        gives the command that produced it — a sole's least force ``FOOT_LOAD`` at most — by
-        more than ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
+        gives the command that produced it — a sole's least force ``FOOT_LOAD`` at most, a
+        contact being made its own largest force (:meth:`bound_contacts`) — by more than
+        ``BOUND_TOLERANCE``) and ``contact_forces`` (per phase
         kind and contact, the least and largest simulated force, N, beside its bound)."""
         bounds = {c.frame: list(_metric_bounds(c, self._f_min[name], self._f_max[name])) for name, c in self.contacts.items()}
         return {
@@ -376,8 +403,8 @@ class Climb(Behaviour):
 
 
 def _metric_bounds(contact: Contact, f_min: float, f_max: float) -> tuple[float, float]:
-    """The bounds (N) the metrics hold a contact's simulated force to, given its controller's:
-    the same, but a sole's least force ``FOOT_LOAD`` at most (the controller keeps
-    ``FOOT_MARGIN`` above it)."""
+    """The bounds (N) the metrics hold a contact's simulated force to, given its phase's: the same,
+    but a sole's least force ``FOOT_LOAD`` at most (the controller keeps ``FOOT_MARGIN`` above
+    it) and, in :meth:`Climb.bound_contacts`, no more than its command's largest."""
     return (f_min if contact.grasp else min(f_min, FOOT_LOAD)), f_max
 

@@ -8,7 +8,7 @@ import pytest
 
 import robots
 from wbc.behaviours import run
-from wbc.behaviours.climb import CYCLE, FOOT_SINK, SOLES, Climb
+from wbc.behaviours.climb import CYCLE, FORCE_MARGIN, FOOT_SINK, HAND_FORCE, SOLES, Climb
 from wbc.behaviours.climb_stances import places
 
 
@@ -70,10 +70,27 @@ def test_the_first_move_puts_the_left_foot_on_the_next_rung(robot, tmp_path, scr
     np.testing.assert_allclose(robot.frame_placement("l_sole").translation, places(CYCLE[0][2])["l_sole"], atol=0.02)
     assert result["contact_forces"]["move l_sole"]["r_sole"]["min_N"] > 0.5 * robot.mass * 9.81  # the other foot carried the body
     assert result["torque_jump_max"] < 20.0  # N·m: the 5.3 ramps, no jump at a contact change
+    assert result["bound_violation_fraction"] <= 1e-3  # the issue's bound; measured 0
     shot = screenshot(tmp_path / "climb.html", 3000).astype(int)  # in headless Chromium, the foot moving
     thighs = (shot[:, :, 2] > 110) & (shot[:, :, 2] - shot[:, :, 0] > 60)
     arrows = (shot[:, :, 0] > 150) & (shot[:, :, 1] < 70) & (shot[:, :, 2] < 70)
     assert thighs.sum() > 300 and arrows.sum() > 30, "no robot, or no force arrows, on the ladder"
+
+
+def test_the_commands_keep_a_margin_inside_the_bounds_the_metrics_check(climb):
+    """A contact's command stays FORCE_MARGIN inside its largest force; a contact being made is
+    checked against its own bounds, not against the ramp its command rises along (5.3)."""
+    unload = next(p for p in climb.phases if p.name.startswith("unload r_hand"))
+    climb.bound_contacts(unload, 0.3, abrupt=False)
+    hand = climb.contact_of["r_hand"]
+    largest = climb.checked_bounds[hand][1]
+    assert 0.0 < largest < HAND_FORCE  # ramping down
+    assert climb.contacts[hand].f_max == pytest.approx(largest - FORCE_MARGIN)
+    load = next(p for p in climb.phases if p.name.startswith("load l_sole"))
+    climb.bound_contacts(load, 0.01, abrupt=False)
+    sole = climb.contacts[climb.contact_of["l_sole"]]
+    assert sole.f_max < 1.0 and sole.f_min <= sole.f_max  # the command rises from zero
+    assert climb.checked_bounds[sole.name][1] == 1e4  # the sole's own largest force (the Contact default)
 
 
 def test_each_held_sole_has_its_moments_driven_to_zero(climb):
