@@ -16,15 +16,28 @@ if TYPE_CHECKING:
     from robots import Robot
 
 
+EFFORTS = ("absolute", "relative")
+"""What the HQP's least-torque stage weighs (see :class:`TorqueLimits`)."""
+
+
 @dataclass(frozen=True)
 class TorqueLimits:
-    """|Γᵏ| ≤ scale · tau_max of the description (N·m or N); ``scale`` in (0, 1]."""
+    """|Γᵏ| ≤ scale · tau_max of the description (N·m or N); ``scale`` in (0, 1].
+
+    ``effort`` is what the HQP's last stage, the least torque left free by every level, weighs:
+    ``"absolute"`` minimises ‖Γᵏ‖ (the least-norm torque of the analytic back-end, (5.42));
+    ``"relative"`` minimises ‖Γᵢ / (scale · tau_max,ᵢ)‖, each motor's share of its own
+    capacity, so that a 20 N·m wrist is not spent like a 150 N·m hip. The analytic back-end has
+    no such stage and refuses ``"relative"``."""
 
     scale: float = 1.0
+    effort: str = "absolute"
 
     def __post_init__(self) -> None:
         if not 0 < self.scale <= 1:
             raise ValueError(f"torque limit scale must lie in (0, 1], got {self.scale}")
+        if self.effort not in EFFORTS:
+            raise ValueError(f"torque limit effort must be one of {EFFORTS}, got {self.effort!r}")
 
     def bounds(self, robot: Robot) -> np.ndarray:
         """tau_max (k,), N·m or N."""

@@ -73,8 +73,9 @@ class Controller:
         ``wbc.formulation.build``)."""
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; choose from {BACKENDS}")
-        stack.validate(robot)
-        self.robot, self.stack, self.backend = robot, stack, backend
+        self.robot, self.backend = robot, backend
+        self._validate(stack)
+        self.stack = stack
         self.hqp = HierarchicalQP(solver, level_metric) if backend == "hqp" else None
         self.joint_damping = joint_damping
         self._last_tau = np.zeros(robot.k)
@@ -84,10 +85,25 @@ class Controller:
         phase change). It is validated first; the HQP forgets its previous active sets."""
         if stack is self.stack:
             return
-        stack.validate(self.robot)
+        self._validate(stack)
         self.stack = stack
         if self.hqp is not None:
             self.hqp.forget()
+
+    def _validate(self, stack: Stack) -> None:
+        stack.validate(self.robot)
+        limits = stack.torque_limits
+        if limits is None or limits.effort == "absolute":
+            return
+        if self.backend == "analytic":
+            raise ValueError(
+                f"TorqueLimits(effort={limits.effort!r}) weighs the HQP's least-torque stage; the analytic back-end's "
+                "torque is the least-norm one (5.42): use effort='absolute' or backend='hqp'"
+            )
+        bounds = limits.bounds(self.robot)
+        unusable = {self.robot.actuated_joints[i]: float(bounds[i]) for i in np.flatnonzero(~(np.isfinite(bounds) & (bounds > 0)))}
+        if unusable:
+            raise ValueError(f"TorqueLimits(effort={limits.effort!r}) divides by each joint's limit; not positive and finite: {unusable}")
 
     def tick(
         self,

@@ -34,6 +34,8 @@ def test_limits_validate_and_bound(load_robot):
     robot = load_robot("puma560", "probe")
     with pytest.raises(ValueError, match="scale must lie in"):
         TorqueLimits(scale=2.0)
+    with pytest.raises(ValueError, match=r"effort must be one of \('absolute', 'relative'\), got 'least'"):
+        TorqueLimits(effort="least")
     with pytest.raises(ValueError, match="horizon must be > 0"):
         JointLimits(horizon=0.0)
     q = robot.neutral()

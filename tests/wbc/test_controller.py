@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
+import robots
 from tasks.contact import Contact
 from tasks.force import ContactForceTask
 from tasks.pid_force import PIDForceController, PIDForceDesign
@@ -287,3 +290,36 @@ def test_prepare_runs_between_the_update_and_the_rows(load_robot):
     assert len(seen) == 1 and np.array_equal(seen[0], moved)
     assert list(command.contact_forces) == ["contact:l_sole"]
     assert command.timings["prepare"] >= 0 and command.timings["total"] > 0
+
+
+def test_relative_effort_spends_each_motor_by_its_own_limit(load_robot):
+    """TorqueLimits(effort="relative"): on the ladder (feet and two grasps: internal forces free),
+    the last stage minimises Σ (Γᵢ / τ_max,ᵢ)² instead of Σ Γᵢ², leaving the levels above as
+    they were. The least-norm torque holds the body on the 20 N·m wrists, one at its limit."""
+    robot = load_robot("humanoid")
+    q = robot.configuration("ladder")
+    robot.update(q, np.zeros(robot.nv))
+    contacts = [Contact(f, "plane", mu=0.8, size=(0.25, 0.11)) for f in ("l_sole", "r_sole")]
+    contacts += [Contact(h, "plane", size=(0.1, 0.1), grasp=True, f_max=300.0, surface=np.eye(3)) for h in ("l_hand", "r_hand")]
+
+    def command(effort):
+        stack = Stack(CoMTask(robot.com.copy()) / PostureTask(q[7:]), contacts=contacts, limits=[TorqueLimits(effort=effort)])
+        return Controller(robot, stack).tick(q, np.zeros(robot.nv))
+
+    absolute, relative = command("absolute"), command("relative")
+    tau_max = robot.limits.tau_max
+    wrists = [i for i, j in enumerate(robot.actuated_joints) if "wrist" in j]
+    assert np.abs(absolute.tau[wrists]).max() == pytest.approx(20.0) and np.abs(relative.tau[wrists]).max() < 1.0  # measured 0.46
+    assert np.sum((relative.tau / tau_max) ** 2) < 0.2 * np.sum((absolute.tau / tau_max) ** 2)  # measured 0.30 against 3.16
+    assert np.sum(relative.tau**2) > np.sum(absolute.tau**2)  # each stage is optimal for its own weights
+    for a, r in zip(absolute.levels[:2], relative.levels[:2]):
+        assert r.status == a.status == "solved" and r.residual == pytest.approx(a.residual, abs=1e-9)
+    with pytest.raises(ValueError, match="the analytic back-end's torque is the least-norm one"):
+        Controller(robot, Stack(CoMTask(), contacts=contacts, limits=[TorqueLimits(effort="relative")]), backend="analytic")
+
+
+def test_relative_effort_needs_every_limit_positive():
+    robot = robots.load("puma560", "probe")  # its own copy: its limits are changed
+    robot.limits = dataclasses.replace(robot.limits, tau_max=np.r_[robot.limits.tau_max[:2], 0.0, robot.limits.tau_max[3:]])
+    with pytest.raises(ValueError, match=r"not positive and finite: \{'joint3': 0.0\}"):
+        Controller(robot, Stack(PostureTask(robot.neutral()), limits=[TorqueLimits(effort="relative")]))

@@ -109,7 +109,7 @@ def test_the_climb_climbs_four_rungs_without_losing_a_grasp(capsys):
     assert main(["demo", "climb", "--json"]) == 0
     result = _strict(capsys.readouterr().out)
     assert not result["fell"] and result["rungs_climbed"] >= 4 and not result["grasp_lost"]
-    assert result["bound_violation_fraction"] <= 1e-3  # the bound; measured 5.9e-5 (4 of 67,800 ticks)
+    assert result["bound_violation_fraction"] <= 1e-3  # the bound; measured 0.0
 
 
 @pytest.mark.slow

@@ -25,7 +25,9 @@ on its rung); each held sole's moments (:class:`~tasks.internal_force.LineMoment
 centred); the pelvis and torso orientations with the posture. Feet are line contacts across
 their rungs with μ = ``FOOT_MU`` and at least ``FOOT_LOAD`` N while held (the controller keeps
 ``FOOT_MARGIN`` above it); hands are grasps holding force and moment (MuJoCo's weld,
-``Simulation(grasp_torque=True)``) within ``HAND_FORCE`` N per world component. The controller
+``Simulation(grasp_torque=True)``) within ``HAND_FORCE`` N per world component. The last stage
+spends each motor by its own limit (``TorqueLimits(effort="relative")``): with the least-norm
+torque the 20 N·m wrists were at their limit on 16,925 of four rungs' 67,800 ticks. The controller
 holds each command ``FORCE_MARGIN`` inside its bounds, and the metrics check a contact being made
 against its own bounds, not against its load's ramp (:meth:`Climb.bound_contacts`). With point
 (ball-joint) grasps the wrists, free about the grip, drifted to their limits and the climb fell
@@ -91,8 +93,8 @@ UNLOAD_S, FOOT_MOVE_S, HAND_MOVE_S, LOAD_S, HOLD_S = 0.8, 2.0, 3.5, 0.5, 1.0
 holds at the start and the end (phases ``start`` and ``end``)."""
 FORCE_MARGIN = 2.0
 """How far (N) inside each contact's largest force the controller holds its command: on its
-bound as that was ramped down, the simulated force passed the command by 1.0–2.2 N (a grasp's
-weld on 11 ticks of one rung, a sole starting its unload at 452 N on 45 ticks of four; measured)."""
+bound as that was ramped down, a grasp's simulated weld passed the command by 1.0–1.4 N, on 11
+ticks of one rung (measured)."""
 START_SINK = 0.9e-3
 """How far (m) below the plan's first stance the simulation starts, its soles that far into their
 rungs: started on the rungs' surface, the robot fell onto them, its soles carrying nothing for the
@@ -251,9 +253,10 @@ class Climb(Behaviour):
         optional = [t.name for t in (*self.limb_tasks.values(), *self.sole_pitch.values(), *self.sole_moments.values())]
         surfaces = {self.contact_of[sole.frame]: sole.size for sole in robot.frames.soles.values()}
         start = raised(q0, np.array([0.0, 0.0, -START_SINK]))
-        super().__init__(robot, start, contacts, levels, phases, optional=optional, limits=(TorqueLimits(), JointLimits()),
+        super().__init__(robot, start, contacts, levels, phases, optional=optional, limits=(TorqueLimits(effort="relative"), JointLimits()),
                          ramp=LOAD_S, ramp_force=HAND_FORCE, surfaces=surfaces)
         self._start_offset: tuple[np.ndarray, np.ndarray] | None = None
+        self._weight = robot.mass * float(np.linalg.norm(robot.model.gravity.linear))
         self._sole_start = {s: float(robot.frame_placement(s).translation[2]) for s in SOLES}
         self._forces: dict[str, dict[str, list[float]]] = {}
         self._limb_bodies = {f: body_of(robot, f) for f in LIMB_FRAMES}
@@ -275,12 +278,14 @@ class Climb(Behaviour):
         return lambda sensed: foot in sensed.touching
 
     def bound_contacts(self, phase: Phase, s: float, abrupt: bool) -> None:
-        """The ramps of :meth:`Behaviour.bound_contacts`, with two changes, and the bounds the
+        """The ramps of :meth:`Behaviour.bound_contacts`, with three changes, and the bounds the
         metrics hold each contact's simulated force to at this tick (:func:`_metric_bounds`).
 
         * A sole being loaded has its least force ``FOOT_LOAD`` ramped over the whole load
           (5.3), not reached with its largest as that climbs to ``HAND_FORCE``: the simulated
           sole lagged the steeper ramp by 1–2 N.
+        * A sole's unload ramps its largest force down from the robot's weight, not from
+          ``HAND_FORCE``: a sole carrying 452 N started its unload above the 450 N bound.
         * Each contact's command is held ``FORCE_MARGIN`` inside its largest force.
 
         The metrics hold a contact being made to its own bounds (its contact conditions, the
@@ -295,6 +300,9 @@ class Climb(Behaviour):
             making = not abrupt and name in phase.making and s < self.ramp
             if making and not contact.grasp:
                 f_min = min(f_min, self._f_min[name] * smooth(s / self.ramp)[0])
+            if not abrupt and name in phase.releasing and not contact.grasp:
+                f_max = min(self._f_max[name], self._weight * (1.0 - smooth(s / phase.duration)[0]))
+                f_min = min(self._f_min[name], f_max)
             least, largest = _metric_bounds(contact, f_min, self._f_max[name] if making else f_max)
             f_max = max(f_max - FORCE_MARGIN, 0.0)
             f_min = min(f_min, f_max)

@@ -13,7 +13,8 @@ above reached (their optimal residuals).
 Then two regularisation levels make the solution unique as the analytic back-end does
 (``wbc.analytic.pipeline``): the acceleration energy ½ (q̈ − q̈₀)ᵀ A (q̈ − q̈₀), q̈₀ the
 contact-consistent motion under zero torque (5.34–5.37), then, with q̈ fixed, the torque norm
-½‖Γᵏ‖² (App. A), which removes the internal forces.
+½‖Γᵏ‖² (App. A), which removes the internal forces — or, with ``TorqueLimits(effort="relative")``,
+½‖Γᵢ / τ_max,ᵢ‖², each motor's share of its capacity.
 
 Solved by null-space reduction: after each level, x = x̂ + Z z with Z a basis of the null space of
 level 0's equalities and of every level's optimal value (a convex least-squares level's optimal
@@ -172,7 +173,7 @@ class HierarchicalQP:
         q_free = np.abs(self._Z[:nv]).max(initial=0.0) >= NEGLIGIBLE  # else A's factorisation is not needed
         for name, objective in (
             ("regularisation:acceleration-energy", (lambda: _energy_objective(p)) if q_free else None),
-            ("regularisation:torque", lambda: (p.torque_map * d, p.torque_offset)),
+            ("regularisation:torque", lambda: _effort_objective(p, stack, d)),
         ):
             start = time.perf_counter()
             stage = _Stage("no freedom left")
@@ -390,6 +391,17 @@ def _energy_objective(p: TickProblem) -> tuple[np.ndarray, np.ndarray]:
     qdd0 = _zero_torque_acceleration(p)
     Lt = np.linalg.cholesky(p.A).T
     return np.hstack([Lt, np.zeros((p.nv, p.nf))]), -Lt @ qdd0
+
+
+def _effort_objective(p: TickProblem, stack: Stack, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The torques Γᵏ = torque_map · x + torque_offset as (M, r) over x̃ = x / d, each row divided
+    by its joint's limit where the stack's ``TorqueLimits(effort="relative")`` asks it."""
+    M, r = p.torque_map * d, p.torque_offset
+    limits = stack.torque_limits
+    if limits is None or limits.effort == "absolute":
+        return M, r
+    weights = 1.0 / limits.bounds(p.robot)  # positive and finite: Controller checks it
+    return M * weights[:, None], r * weights
 
 
 def _zero_torque_acceleration(p: TickProblem) -> np.ndarray:
