@@ -43,6 +43,18 @@ class TorqueLimits:
         """tau_max (k,), N·m or N."""
         return self.scale * robot.limits.tau_max
 
+    def effort_weights(self, robot: Robot) -> np.ndarray | None:
+        """The weights (k,), 1/(N·m) or 1/N, the HQP's least-torque stage puts on the torques:
+        None for ``"absolute"``, 1 / bounds for ``"relative"`` (``ValueError`` naming the joints
+        whose limit is not positive and finite)."""
+        if self.effort == "absolute":
+            return None
+        bounds = self.bounds(robot)
+        unusable = {robot.actuated_joints[i]: float(bounds[i]) for i in np.flatnonzero(~(np.isfinite(bounds) & (bounds > 0)))}
+        if unusable:
+            raise ValueError(f"TorqueLimits(effort={self.effort!r}) divides by each joint's limit; not positive and finite: {unusable}")
+        return 1.0 / bounds
+
 
 @dataclass(frozen=True)
 class JointLimits:

@@ -100,10 +100,7 @@ class Controller:
                 f"TorqueLimits(effort={limits.effort!r}) weighs the HQP's least-torque stage; the analytic back-end's "
                 "torque is the least-norm one (5.42): use effort='absolute' or backend='hqp'"
             )
-        bounds = limits.bounds(self.robot)
-        unusable = {self.robot.actuated_joints[i]: float(bounds[i]) for i in np.flatnonzero(~(np.isfinite(bounds) & (bounds > 0)))}
-        if unusable:
-            raise ValueError(f"TorqueLimits(effort={limits.effort!r}) divides by each joint's limit; not positive and finite: {unusable}")
+        limits.effort_weights(self.robot)  # its limits must allow the weights
 
     def tick(
         self,

@@ -36,6 +36,8 @@ def test_limits_validate_and_bound(load_robot):
         TorqueLimits(scale=2.0)
     with pytest.raises(ValueError, match=r"effort must be one of \('absolute', 'relative'\), got 'least'"):
         TorqueLimits(effort="least")
+    assert TorqueLimits().effort_weights(robot) is None
+    assert TorqueLimits(scale=0.5, effort="relative").effort_weights(robot) == pytest.approx(2.0 / robot.limits.tau_max)
     with pytest.raises(ValueError, match="horizon must be > 0"):
         JointLimits(horizon=0.0)
     q = robot.neutral()

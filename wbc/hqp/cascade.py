@@ -397,11 +397,8 @@ def _effort_objective(p: TickProblem, stack: Stack, d: np.ndarray) -> tuple[np.n
     """The torques Γᵏ = torque_map · x + torque_offset as (M, r) over x̃ = x / d, each row divided
     by its joint's limit where the stack's ``TorqueLimits(effort="relative")`` asks it."""
     M, r = p.torque_map * d, p.torque_offset
-    limits = stack.torque_limits
-    if limits is None or limits.effort == "absolute":
-        return M, r
-    weights = 1.0 / limits.bounds(p.robot)  # positive and finite: Controller checks it
-    return M * weights[:, None], r * weights
+    weights = None if stack.torque_limits is None else stack.torque_limits.effort_weights(p.robot)
+    return (M, r) if weights is None else (M * weights[:, None], r * weights)
 
 
 def _zero_torque_acceleration(p: TickProblem) -> np.ndarray:
