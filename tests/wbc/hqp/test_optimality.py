@@ -48,7 +48,12 @@ the slow run's 2 × 210 states, for every solver option, since a stage's bounds 
 and no more (``HierarchicalQP._reduced_inequalities``): no certified level more than 1.2e-7
 above its reach at 3 cm; at 15 cm 7 of ~680 more than 1e-6 above, the worst 1.5e-5 (before:
 33 and 73 levels more than 1e-6 above, the worst 3.1e-5 and 7.3e-5, one 8e-4 with quadprog and
-Clarabel). The figures are in the README."""
+Clarabel). The figures are in the README. The 15 cm excess is not the reference's uniform slack:
+held instead to our own violation row by row (plus 1e-12, widened only where quadprog found the
+held values inconsistent), it left 6 of the 679 ProxQP levels more than 1e-6 above (scratch run);
+on the worst state of this test (1.5e-5), the reference broke rows by 1.2e-10 where ours broke
+them by 1.5e-11, and held to ours row by row its excess fell below 3.4e-6: at 15 cm a level's
+reach moves by ~1e-5 for ~1e-10 of row violation."""
 STRICT = 1e-6
 """The first level (nothing above it) must be within STRICT of the reference's optimum."""
 HARD = 1e-7
