@@ -156,6 +156,15 @@ class Contact:
         """J̇_c q̇ (dim,) (5.4), in the contact axes held fixed (the contact is stationary)."""
         return self._rotation_blocks(robot) @ robot.frame_drift(self.frame)
 
+    def motion_rows(self, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+        """(J_c, J̇_c q̇ − ẍ_c*): :meth:`jacobian`, and :meth:`drift` less :meth:`stabilisation`,
+        with the contact axes computed once (the rows of (5.3)–(5.4) a controller holds)."""
+        blocks = self._rotation_blocks(robot)
+        drift = blocks @ robot.frame_drift(self.frame)
+        if self.level is not None:
+            drift = drift - self.stabilisation(robot)
+        return blocks @ robot.frame_jacobian(self.frame), drift
+
     def stabilisation(self, robot: Robot) -> np.ndarray:
         """ẍ_c* (dim,), contact axes: K_p e − K_d ω on the tilt rows (rx, ry) toward ``level``,
         e the rotation vector from the contact frame to it; zeros without a ``level``."""

@@ -118,6 +118,10 @@ def test_a_level_reference_turns_the_contact_flat_on_its_tilt_rows_only(load_rob
     assert got[5] == 0.0 and np.all(got[:3] == 0.0)  # yaw and translation rows untouched
     line = Contact("l_sole", "line", size=(0.0, 0.11), level=plane.level)
     assert line.stabilisation(robot).shape == (5,) and line.stabilisation(robot)[4] == 0.0  # ry is free on a line
+    for contact in (plane, line, Contact("r_sole", "plane", size=(0.25, 0.11))):  # the rows a controller holds, at once
+        J, drift = contact.motion_rows(robot)
+        np.testing.assert_array_equal(J, contact.jacobian(robot))
+        np.testing.assert_array_equal(drift, contact.drift(robot) - contact.stabilisation(robot))
 
 
 def test_a_contact_on_a_surface_keeps_the_surface_frame_however_the_robot_frame_turns(load_robot):
