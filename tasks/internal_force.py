@@ -118,4 +118,3 @@ class LineMomentTask(Task):
     def rows(self, robot: Robot) -> TaskRows:
         """Rows 0 · q̈ + [M_x, M_z] of f_c = 0 (N·m)."""
         return TaskRows(self.name, np.zeros((2, robot.nv)), np.zeros(2), np.zeros(2), {self.contact.name: self._force.copy()})
-

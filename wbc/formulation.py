@@ -148,8 +148,8 @@ def build(
     for c in rigid:
         slices[c.name] = slice(start, start + c.dim)
         start += c.dim
-    rows = [c.motion_rows(robot) for c in rigid]
-    Jc = np.vstack([J for J, _ in rows]) if rigid else np.zeros((0, robot.nv))
-    drift = np.concatenate([d for _, d in rows]) if rigid else np.zeros(0)
+    motion = [c.motion_rows(robot) for c in rigid]
+    Jc = np.vstack([J for J, _ in motion]) if rigid else np.zeros((0, robot.nv))
+    drift = np.concatenate([d for _, d in motion]) if rigid else np.zeros(0)
     weights = [np.repeat([t.weight for t in level.tasks], [r.dim for r in rows]).astype(float) for rows, level in zip(levels, stack.levels)]
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)
