@@ -128,7 +128,7 @@ class Robot:
         self._solvers = dict(configurations or {})
         self._configurations: dict[str, np.ndarray] = {}
         self._frame_ids = self._unique_frame_ids()
-        self._lower = np.tril_indices(self.nv, -1)
+        self._lower = np.tril(np.ones((self.nv, self.nv), dtype=bool), -1)
         self._updated = False
         self._jacobians: dict[int, np.ndarray] = {}
         self._drifts: dict[int, np.ndarray] = {}
@@ -238,7 +238,7 @@ class Robot:
         pin.updateFramePlacements(model, data)
         pin.centerOfMass(model, data, pin.KinematicLevel.ACCELERATION, True)
         M = data.M  # a view of Pinocchio's matrix: its upper triangle is filled, mirrored here in place
-        M[self._lower] = M.T[self._lower]
+        np.copyto(M, M.T, where=self._lower)
         if not (np.isfinite(data.nle).all() and np.isfinite(data.acom[0]).all()):
             self._updated = False
             raise ValueError(

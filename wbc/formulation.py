@@ -7,6 +7,7 @@ environment. Measured forces of compliant contacts enter b + g as known terms.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
@@ -151,5 +152,13 @@ def build(
     motion = [c.motion_rows(robot) for c in rigid]
     Jc = np.vstack([J for J, _ in motion]) if rigid else np.zeros((0, robot.nv))
     drift = np.concatenate([d for _, d in motion]) if rigid else np.zeros(0)
-    weights = [np.repeat([t.weight for t in level.tasks], [r.dim for r in rows]).astype(float) for rows, level in zip(levels, stack.levels)]
+    weights = [_row_weights(tuple((t.weight, r.dim) for t, r in zip(level.tasks, rows))) for rows, level in zip(levels, stack.levels)]
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)
+
+
+@functools.lru_cache(maxsize=1024)
+def _row_weights(tasks: tuple[tuple[float, int], ...]) -> np.ndarray:
+    """Each row's weight (read-only) on a level of tasks with these (weight, rows)."""
+    weights = np.repeat([w for w, _ in tasks], [m for _, m in tasks]).astype(float)
+    weights.flags.writeable = False
+    return weights

@@ -20,10 +20,10 @@ Solved by null-space reduction: after each level, x = x̂ + Z z with Z a basis o
 level 0's equalities and of every level's optimal value (a convex least-squares level's optimal
 set is exactly its feasible points with the optimal J_i q̈, however many inequalities bind), so
 the levels above hold exactly by construction. Forces are scaled by the robot's mass (accelerations
-of the whole body), so that every variable has one scale. A level's unconstrained least-squares
-step is tried first; if it breaks an inequality, the stage is solved exactly on a guessed active
-set and certified by its KKT conditions (``wbc.hqp.certificate``): the active set this stage had
-at the previous tick (in a closed loop it rarely changes), then the chosen QP solver's, refined
+of the whole body), so that every variable has one scale. A stage is solved exactly on a guessed
+active set and certified by its KKT conditions (``wbc.hqp.certificate``): first the active set it
+had at the previous tick (in a closed loop it rarely changes); where it had none, or its rows
+carry no multiplier, the unconstrained least-squares step; then the chosen QP solver's, refined
 by primal active-set iterations (from the solver's point, or from the stage's start where the
 solver failed: ProxQP declared feasible climbing stages infeasible) and re-solved on its active
 set from the stage's start, so that the solver's rounding never reaches the command
@@ -36,6 +36,7 @@ more than ``HARD_TOLERANCE`` is named in the warning.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -44,7 +45,7 @@ import numpy as np
 
 from tasks.stack import Stack
 from wbc.formulation import TickProblem
-from wbc.hqp.certificate import FEASIBILITY, Certificate, active_set, guesses, polish, refine
+from wbc.hqp.certificate import FEASIBILITY, ActiveSet, Certificate, active_set, guesses, polish, refine
 from wbc.hqp.constraints import hard_constraints
 from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
 from wbc.hqp.qp import DIRECT, QPSolver, fallback_solver
@@ -141,7 +142,7 @@ class HierarchicalQP:
         nv, nf = p.nv, p.nf
         hard = hard_constraints(p, stack, self._rows_cache)
         # Forces as accelerations of the whole mass: the variables x̃ = x / d share one scale.
-        d = np.concatenate([np.ones(nv), np.full(nf, p.robot.mass)])
+        d = _variable_scales(nv, nf, p.robot.mass)
         scaled = hard.unit_rows(d)
         self._x, self._Z = least_squares_and_null_space(scaled.A, -scaled.b)
         self._C, self._l, self._u = scaled.C, scaled.l, scaled.u
@@ -196,10 +197,11 @@ class HierarchicalQP:
         """min ½‖M x + r‖² over x = x̂ + Z z under the inequalities; updates x̂ and sets the null
         space the next stages keep (``self._null``).
 
-        In turn, until one certifies: the unconstrained least-squares step; the stage solved on
-        the active set this stage had at the previous tick; the chosen QP solver's active set,
-        refined by primal active-set iterations (from the stage's start if the solver failed and
-        the start is feasible); the fallback solver's.
+        In turn, until one certifies: the stage solved on the active set this stage had at the
+        previous tick, if its rows bound the solution then; the unconstrained least-squares step;
+        the stage solved on the previous tick's active set, if not tried yet; the chosen QP
+        solver's active set, refined by primal active-set iterations (from the stage's start if
+        the solver failed and the start is feasible); the fallback solver's.
         """
         x, Z = self._x, self._Z
         k = Z.shape[1]
@@ -208,6 +210,7 @@ class HierarchicalQP:
         rz = (M @ x + r) / scale
         C, l, u, movable, fixed_ok = self._reduced_inequalities(x, Z)
         first, self._first = self._first, False
+        remembered, binding = self._remembered(index, movable)
         if k == 0 or np.abs(Mz).max(initial=0.0) < NEGLIGIBLE:
             self._null = np.eye(k)
             if fixed_ok and _feasible(C, l, u, np.zeros(k)):
@@ -216,21 +219,28 @@ class HierarchicalQP:
             Mz, rz = np.zeros((0, k)), np.zeros(0)
             z_ls = np.zeros(k)
         else:
+            if fixed_ok and binding:
+                # Rows bound this stage at the previous tick: they most likely still do, and the
+                # unconstrained step would break them. Only the null space is needed first.
+                self._null = null_space(Mz, k)
+                z, certificate = polish(Mz, rz, C, l, u, np.zeros(k), [remembered])
+                if certificate.ok and not certificate.unconstrained:
+                    self.counts["warm"] += 1
+                    return self._take(index, movable, C, l, u, z, "solved", "previous tick's active set", True)
+                # Certified without a multiplier, the rows no longer bind: the least-squares step,
+                # nearest the stage's start, where it is feasible.
+                remembered = None
             z_ls, self._null = least_squares_and_null_space(Mz, rz)
         if fixed_ok and _feasible(C, l, u, z_ls):
-            self._x = x + Z @ z_ls
-            self._remember(index, movable, C, l, u, z_ls)
-            return _Stage("solved", "least-squares step")
+            return self._take(index, movable, C, l, u, z_ls, "solved", "least-squares step", False)
         if not fixed_ok:
             return self._relax(name, Mz, rz, "level 0's fixed rows are broken") if first else self._fail(name, "fixed rows broken")
         M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
-        remembered = self._memory.get(index)
-        if remembered is not None and remembered[0].shape == movable.shape:
-            sets = [remembered if movable.all() else (remembered[0][movable], remembered[1][movable])]
-            z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), sets)
+        if remembered is not None:
+            z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), [remembered])
             if certificate.ok:
                 self.counts["warm"] += 1
-                return self._take(index, movable, C, l, u, z, "solved", "previous tick's active set")
+                return self._take(index, movable, C, l, u, z, "solved", "previous tick's active set", not certificate.unconstrained)
         self.counts["qp"] += 1
         H, g = _regularised_objective(M_qp, r_qp)
         tried, best = [], None
@@ -252,10 +262,10 @@ class HierarchicalQP:
             if certificate.ok:
                 if solver == self.qp.name:
                     self.counts["certified"] += 1
-                    return self._take(index, movable, C, l, u, z, "solved", tried[-1])
+                    return self._take(index, movable, C, l, u, z, "solved", tried[-1], not certificate.unconstrained)
                 self.counts["fallback"] += 1
                 self._warnings.append(f"{name}: {self.qp.name} did not solve it ({tried[0]}); {solver}'s solution is certified")
-                return self._take(index, movable, C, l, u, z, f"solved:{solver}", "; then ".join(tried))
+                return self._take(index, movable, C, l, u, z, f"solved:{solver}", "; then ".join(tried), not certificate.unconstrained)
             if best is None or _better(certificate, best[1]):
                 best = (z, certificate)
         detail = "; then ".join(tried)
@@ -263,26 +273,39 @@ class HierarchicalQP:
         z, certificate = best
         if certificate.violation <= ACCEPTABLE:
             self._warnings.append(f"{name}: not certified optimal ({detail}); the best feasible point found is used")
-            return self._take(index, movable, C, l, u, z, "suboptimal", detail)
+            return self._take(index, movable, C, l, u, z, "suboptimal", detail, True)
         if first:
             return self._relax(name, Mz, rz, detail)
         return self._fail(name, detail)
 
-    def _take(self, index, movable, C, l, u, z, status: str, detail: str) -> _Stage:
+    def _take(self, index, movable, C, l, u, z, status: str, detail: str, binding: bool) -> _Stage:
+        """Step to z and remember its active set (``binding``: whether its rows carry multipliers)."""
         self._x = self._x + self._Z @ z
-        self._remember(index, movable, C, l, u, z)
+        self._remember(index, movable, C, l, u, z, binding)
         return _Stage(status, detail)
 
     def _fail(self, name: str, detail: str) -> _Stage:
         self._warnings.append(f"{name}: no feasible step found ({detail}); the level took no step")
         return _Stage("failed", detail)
 
-    def _remember(self, index: int, movable: np.ndarray, C, l, u, z: np.ndarray) -> None:
-        """Keep the stage's active set (as masks over level 0's inequality rows) for the next tick."""
+    def _remembered(self, index: int, movable: np.ndarray) -> tuple[ActiveSet | None, bool]:
+        """The active set this stage had at the previous tick, over the rows z can move now
+        (None if it had none, or level 0's rows have changed since), and whether its rows bound
+        the stage's solution (carried multipliers)."""
+        remembered = self._memory.get(index)
+        if remembered is None or remembered[0].shape != movable.shape:
+            return None, False
+        upper, lower, binding = remembered
+        rows = (upper, lower) if movable.all() else (upper[movable], lower[movable])
+        return rows, binding and bool(rows[0].any() or rows[1].any())
+
+    def _remember(self, index: int, movable: np.ndarray, C, l, u, z: np.ndarray, binding: bool) -> None:
+        """Keep the stage's active set (as masks over level 0's inequality rows) for the next
+        tick, and whether it bound the solution."""
         at_upper, at_lower = active_set(C, l, u, z)
         if not movable.all():
             at_upper, at_lower = _spread(at_upper, movable), _spread(at_lower, movable)
-        self._memory[index] = (at_upper, at_lower)
+        self._memory[index] = (at_upper, at_lower, binding)
 
     def _relax(self, name: str, Mz: np.ndarray, rz: np.ndarray, detail: str) -> _Stage:
         """Level 0 has no feasible point: drop its inequalities for this tick (the command's
@@ -328,6 +351,14 @@ class HierarchicalQP:
     def _hold(self) -> None:
         """Keep the last stage's quantity fixed from now on: restrict Z to its null space."""
         self._Z = self._Z @ self._null
+
+
+@functools.lru_cache(maxsize=64)
+def _variable_scales(nv: int, nf: int, mass: float) -> np.ndarray:
+    """d, read-only: x = d x̃, each contact force a mass (kg) times an acceleration."""
+    d = np.concatenate([np.ones(nv), np.full(nf, mass)])
+    d.flags.writeable = False
+    return d
 
 
 def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

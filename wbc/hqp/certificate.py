@@ -47,10 +47,13 @@ ActiveSet = tuple[np.ndarray, np.ndarray]
 
 @dataclass(frozen=True)
 class Certificate:
-    """Bound violation and relative stationarity error of a point; ``ok`` if both are small."""
+    """Bound violation and relative stationarity error of a point; ``ok`` if both are small.
+    ``unconstrained``: the point needs no multiplier (its gradient alone is within
+    ``STATIONARITY``), so the stage's unconstrained least squares reaches as low."""
 
     violation: float
     stationarity: float
+    unconstrained: bool = False
 
     @property
     def ok(self) -> bool:
@@ -65,15 +68,18 @@ def certify(M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.nd
     violation = max(float(above.max()), float(below.max()), 0.0) if Cz.size else 0.0
     remaining = math.sqrt(residual @ residual)
     if remaining <= RESIDUAL_FLOOR * (1.0 + math.sqrt(r @ r)):
-        return Certificate(violation, 0.0)  # the level is met: nothing is left to remove
+        return Certificate(violation, 0.0, True)  # the level is met: nothing is left to remove
     gradient = M.T @ residual
+    scale = math.sqrt(float(np.einsum("ij,ij->", M, M))) * remaining
+    free = math.sqrt(gradient @ gradient) / scale
+    if free <= STATIONARITY:
+        return Certificate(violation, free, True)
     upper, lower = above >= -CERTIFIED_SLACK, below >= -CERTIFIED_SLACK
     G = np.concatenate([C[upper], -C[lower]]).T
-    if G.shape[1]:
-        _, unbalanced = scipy.optimize.nnls(G, -gradient, maxiter=50 * G.shape[1])
-    else:
-        unbalanced = math.sqrt(gradient @ gradient)
-    return Certificate(violation, float(unbalanced) / (math.sqrt(float(np.einsum("ij,ij->", M, M))) * remaining))
+    if not G.shape[1]:
+        return Certificate(violation, free)
+    _, unbalanced = scipy.optimize.nnls(G, -gradient, maxiter=50 * G.shape[1])
+    return Certificate(violation, float(unbalanced) / scale)
 
 
 def active_set(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, slack: float = CERTIFIED_SLACK) -> ActiveSet:

@@ -42,12 +42,10 @@ class HardConstraints:
         and the inequalities within ``active`` of a bound."""
         eq = np.abs(self.A @ x - self.b) / _row_norms(self.A)
         Cx = self.C @ x
-        norms = _row_norms(self.C)
-        above, below = (Cx - self.u) / norms, (self.l - Cx) / norms
-        excess = np.maximum(above, below)
+        excess = np.maximum(Cx - self.u, self.l - Cx) / _row_norms(self.C)
         out = {self.eq_names[i]: float(eq[i]) for i in np.flatnonzero(eq > broken)}
         out.update({self.names[i]: float(excess[i]) for i in np.flatnonzero(excess > broken)})
-        return out, [self.names[i] for i in np.flatnonzero((above > -active) | (below > -active))]
+        return out, [self.names[i] for i in np.flatnonzero(excess > -active)]
 
 
 def _row_norms(M: np.ndarray) -> np.ndarray:

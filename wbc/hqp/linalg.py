@@ -27,13 +27,20 @@ def least_squares_and_null_space(M: np.ndarray, r: np.ndarray, tol: float = RANK
         if z is not None:
             return z, np.zeros((n, 0))
     qr, pivots, tau, rank = _pivoted_qr_of_transpose(M, tol)
+    Q = _orthogonal_factor(qr, tau)
+    if rank == 0:
+        return np.zeros(n), Q
+    return Q[:, :rank] @ _range_coordinates(qr, pivots, rank, r, tol), Q[:, rank:]
+
+
+def _orthogonal_factor(qr: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """The whole square Q (n, n) of a QR factorisation of an (n, m) matrix held as reflectors."""
+    n, m = qr.shape
     full = np.zeros((n, n), order="F")
     k = min(m, n)
     full[:, :k] = qr[:, :k]
     Q, _, _ = lapack.dorgqr(full, tau)
-    if rank == 0:
-        return np.zeros(n), Q
-    return Q[:, :rank] @ _range_coordinates(qr, pivots, rank, r, tol), Q[:, rank:]
+    return Q
 
 
 def _pivoted_qr_of_transpose(M: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
@@ -106,12 +113,12 @@ def _full_svd(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def null_space(M: np.ndarray, n: int, tol: float = RANK_TOLERANCE) -> np.ndarray:
-    """Orthonormal basis (n, n − rank) of the null space of M (m, n), by SVD."""
+    """Orthonormal basis (n, n − rank) of the null space of M (m, n), by the rank-revealing QR of
+    Mᵀ that :func:`least_squares_and_null_space` uses (without its least-squares solution)."""
     if M.shape[0] == 0:
         return np.eye(n)
-    _, sv, Vt = _full_svd(M)
-    rank = int(np.sum(sv > tol * max(1.0, sv[0]))) if sv.size else 0
-    return Vt[rank:].T
+    qr, _, tau, rank = _pivoted_qr_of_transpose(M, tol)
+    return _orthogonal_factor(qr, tau)[:, rank:]
 
 
 def psd_pseudo_inverse(M: np.ndarray, reference: float, rtol: float = 1e-9) -> np.ndarray:

@@ -47,6 +47,20 @@ def test_binding_task_levels_are_certified(binding):
         assert level.optimal or level.name in command.warning
 
 
+def test_the_next_tick_starts_from_the_active_set_and_reaches_the_same_optimum(binding):
+    """Ticked again at the same state, every stage is solved on the active set it had, with no
+    QP, and the command is the same."""
+    case, (q, v) = binding
+    controller = Controller(case.robot, copy.deepcopy(case.stack))
+    first = controller.tick(q, v)
+    qps = controller.hqp.counts["qp"]
+    second = controller.tick(q, v)
+    assert controller.hqp.counts["qp"] == qps
+    solved_on_a_set = [level for level in second.levels if level.detail == "previous tick's active set"]
+    assert len(solved_on_a_set) >= qps
+    assert np.allclose(second.tau, first.tau, rtol=0.0, atol=1e-9 * np.abs(first.tau).max())
+
+
 def test_proxqp_alone_certifies_every_stage_of_the_swaying_trajectory(load_robot):
     """The trajectory of ``wbc bench --peers`` (CoP and yaw limits bind): no fallback, no failure."""
     robot = load_robot("humanoid")

@@ -1,0 +1,43 @@
+"""wbc.hqp.certificate: the KKT certificate, the exact solve on an active set, and refinement."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wbc.hqp.certificate import STATIONARITY, certify, polish, refine
+
+# min ½‖z − (2, 0)‖² s.t. z₀ ≤ 1 (its optimum (1, 0) binds the row) or z₀ ≤ 3 (it does not).
+M, r = np.eye(2), np.array([-2.0, 0.0])
+C, l = np.array([[1.0, 0.0]]), np.array([-np.inf])
+
+
+def test_an_interior_optimum_needs_no_multiplier():
+    cert = certify(M, r, C, l, np.array([3.0]), np.array([2.0, 0.0]))
+    assert cert.ok and cert.unconstrained and cert.violation == 0.0
+
+
+def test_a_bound_optimum_is_certified_by_its_multiplier_only():
+    cert = certify(M, r, C, l, np.array([1.0]), np.array([1.0, 0.0]))
+    assert cert.ok and not cert.unconstrained
+
+
+def test_a_point_short_of_the_optimum_is_not_certified():
+    cert = certify(M, r, C, l, np.array([1.0]), np.array([0.5, 0.0]))
+    assert cert.violation == 0.0 and cert.stationarity > 1e3 * STATIONARITY and not cert.ok
+
+
+def test_an_infeasible_point_reports_its_violation():
+    cert = certify(M, r, C, l, np.array([1.0]), np.array([1.5, 0.0]))
+    assert np.isclose(cert.violation, 0.5) and not cert.ok
+
+
+def test_polish_solves_on_the_first_active_set_that_certifies():
+    u = np.array([1.0])
+    nothing, row = (np.array([False]), np.array([False])), (np.array([True]), np.array([False]))
+    z, cert = polish(M, r, C, l, u, np.zeros(2), [nothing, row])
+    assert cert.ok and np.allclose(z, [1.0, 0.0], atol=1e-14)
+
+
+def test_refine_reaches_the_optimum_from_a_feasible_start():
+    z, cert, iterations = refine(M, r, C, l, np.array([1.0]), np.array([-1.0, 5.0]))
+    assert cert.ok and np.allclose(z, [1.0, 0.0], atol=1e-12) and 1 <= iterations <= 3
