@@ -226,13 +226,13 @@ class HierarchicalQP:
                 z, certificate = polish(Mz, rz, C, l, u, np.zeros(k), [remembered])
                 if certificate.ok and not certificate.unconstrained:
                     self.counts["warm"] += 1
-                    return self._take(index, movable, C, l, u, z, "solved", "previous tick's active set", True)
+                    return self._take(index, movable, z, certificate.active, "solved", "previous tick's active set", True)
                 # Certified without a multiplier, the rows no longer bind: the least-squares step,
                 # nearest the stage's start, where it is feasible.
                 remembered = None
             z_ls, self._null = least_squares_and_null_space(Mz, rz)
         if fixed_ok and _feasible(C, l, u, z_ls):
-            return self._take(index, movable, C, l, u, z_ls, "solved", "least-squares step", False)
+            return self._take(index, movable, z_ls, active_set(C, l, u, z_ls), "solved", "least-squares step", False)
         if not fixed_ok:
             return self._relax(name, Mz, rz, "level 0's fixed rows are broken") if first else self._fail(name, "fixed rows broken")
         M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
@@ -240,7 +240,7 @@ class HierarchicalQP:
             z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), [remembered])
             if certificate.ok:
                 self.counts["warm"] += 1
-                return self._take(index, movable, C, l, u, z, "solved", "previous tick's active set", not certificate.unconstrained)
+                return self._take(index, movable, z, certificate.active, "solved", "previous tick's active set", not certificate.unconstrained)
         self.counts["qp"] += 1
         H, g = _regularised_objective(M_qp, r_qp)
         tried, best = [], None
@@ -262,10 +262,10 @@ class HierarchicalQP:
             if certificate.ok:
                 if solver == self.qp.name:
                     self.counts["certified"] += 1
-                    return self._take(index, movable, C, l, u, z, "solved", tried[-1], not certificate.unconstrained)
+                    return self._take(index, movable, z, certificate.active, "solved", tried[-1], not certificate.unconstrained)
                 self.counts["fallback"] += 1
                 self._warnings.append(f"{name}: {self.qp.name} did not solve it ({tried[0]}); {solver}'s solution is certified")
-                return self._take(index, movable, C, l, u, z, f"solved:{solver}", "; then ".join(tried), not certificate.unconstrained)
+                return self._take(index, movable, z, certificate.active, f"solved:{solver}", "; then ".join(tried), not certificate.unconstrained)
             if best is None or _better(certificate, best[1]):
                 best = (z, certificate)
         detail = "; then ".join(tried)
@@ -273,15 +273,15 @@ class HierarchicalQP:
         z, certificate = best
         if certificate.violation <= ACCEPTABLE:
             self._warnings.append(f"{name}: not certified optimal ({detail}); the best feasible point found is used")
-            return self._take(index, movable, C, l, u, z, "suboptimal", detail, True)
+            return self._take(index, movable, z, certificate.active, "suboptimal", detail, True)
         if first:
             return self._relax(name, Mz, rz, detail)
         return self._fail(name, detail)
 
-    def _take(self, index, movable, C, l, u, z, status: str, detail: str, binding: bool) -> _Stage:
+    def _take(self, index, movable, z, active: ActiveSet, status: str, detail: str, binding: bool) -> _Stage:
         """Step to z and remember its active set (``binding``: whether its rows carry multipliers)."""
         self._x = self._x + self._Z @ z
-        self._remember(index, movable, C, l, u, z, binding)
+        self._remember(index, movable, active, binding)
         return _Stage(status, detail)
 
     def _fail(self, name: str, detail: str) -> _Stage:
@@ -299,10 +299,10 @@ class HierarchicalQP:
         rows = (upper, lower) if movable.all() else (upper[movable], lower[movable])
         return rows, binding and bool(rows[0].any() or rows[1].any())
 
-    def _remember(self, index: int, movable: np.ndarray, C, l, u, z: np.ndarray, binding: bool) -> None:
+    def _remember(self, index: int, movable: np.ndarray, active: ActiveSet, binding: bool) -> None:
         """Keep the stage's active set (as masks over level 0's inequality rows) for the next
         tick, and whether it bound the solution."""
-        at_upper, at_lower = active_set(C, l, u, z)
+        at_upper, at_lower = active
         if not movable.all():
             at_upper, at_lower = _spread(at_upper, movable), _spread(at_lower, movable)
         self._memory[index] = (at_upper, at_lower, binding)

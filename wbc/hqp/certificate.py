@@ -54,6 +54,8 @@ class Certificate:
     violation: float
     stationarity: float
     unconstrained: bool = False
+    active: ActiveSet | None = None
+    """The rows within ``CERTIFIED_SLACK`` of a bound at the point (as :func:`active_set`)."""
 
     @property
     def ok(self) -> bool:
@@ -66,20 +68,21 @@ def certify(M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.nd
     Cz = C @ z
     above, below = Cz - u, l - Cz
     violation = max(float(above.max()), float(below.max()), 0.0) if Cz.size else 0.0
+    upper, lower = above >= -CERTIFIED_SLACK, below >= -CERTIFIED_SLACK
+    active = (upper, lower & ~upper)
     remaining = math.sqrt(residual @ residual)
     if remaining <= RESIDUAL_FLOOR * (1.0 + math.sqrt(r @ r)):
-        return Certificate(violation, 0.0, True)  # the level is met: nothing is left to remove
+        return Certificate(violation, 0.0, True, active)  # the level is met: nothing is left to remove
     gradient = M.T @ residual
     scale = math.sqrt(float(np.einsum("ij,ij->", M, M))) * remaining
     free = math.sqrt(gradient @ gradient) / scale
     if free <= STATIONARITY:
-        return Certificate(violation, free, True)
-    upper, lower = above >= -CERTIFIED_SLACK, below >= -CERTIFIED_SLACK
+        return Certificate(violation, free, True, active)
     G = np.concatenate([C[upper], -C[lower]]).T
     if not G.shape[1]:
-        return Certificate(violation, free)
+        return Certificate(violation, free, False, active)
     _, unbalanced = scipy.optimize.nnls(G, -gradient, maxiter=50 * G.shape[1])
-    return Certificate(violation, float(unbalanced) / scale)
+    return Certificate(violation, float(unbalanced) / scale, False, active)
 
 
 def active_set(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, slack: float = CERTIFIED_SLACK) -> ActiveSet:
