@@ -19,6 +19,8 @@ def test_an_interior_optimum_needs_no_multiplier():
 def test_a_bound_optimum_is_certified_by_its_multiplier_only():
     cert = certify(M, r, C, l, np.array([1.0]), np.array([1.0, 0.0]))
     assert cert.ok and not cert.unconstrained
+    upper, lower = cert.active
+    assert upper.tolist() == [True] and lower.tolist() == [False]
 
 
 def test_a_point_short_of_the_optimum_is_not_certified():
