@@ -27,11 +27,13 @@ carry no multiplier, the unconstrained least-squares step; then the chosen QP so
 by primal active-set iterations (from the solver's point, or from the stage's start where the
 solver failed: ProxQP declared feasible climbing stages infeasible) and re-solved on its active
 set from the stage's start, so that the solver's rounding never reaches the command
-(``_canonical``). A level reports ``solved`` only with such a certificate; otherwise the fallback
-solver is tried (quadprog where installed, else DAQP) and, failing that, the level says what it
-is (``suboptimal``, ``failed``) and ``Command.warning`` says which level, by how much and what
-was done. After the last stage every hard row is checked at the command, and any row broken by
-more than ``HARD_TOLERANCE`` is named in the warning.
+(``_canonical``); an optimum that needs no multiplier is moved to the feasible minimiser nearest
+the stage's start, whose rows at a bound the next tick starts from (``_nearest_start``). A level
+reports ``solved`` only with such a certificate; otherwise the fallback solver is tried (quadprog
+where installed, else DAQP) and, failing that, the level says what it is (``suboptimal``,
+``failed``) and ``Command.warning`` says which level, by how much and what was done. After the
+last stage every hard row is checked at the command, and any row broken by more than
+``HARD_TOLERANCE`` is named in the warning.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ import numpy as np
 
 from tasks.stack import Stack
 from wbc.formulation import TickProblem
-from wbc.hqp.certificate import FEASIBILITY, ActiveSet, Certificate, active_set, guesses, polish, refine
+from wbc.hqp.certificate import FEASIBILITY, ActiveSet, Certificate, active_set, certify, guesses, polish, refine
 from wbc.hqp.constraints import hard_constraints
 from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
 from wbc.hqp.qp import DIRECT, QPSolver, fallback_solver
@@ -258,6 +260,8 @@ class HierarchicalQP:
                 z, certificate, iterations = refine(M_qp, r_qp, C, l, u, z)
                 words += f", refined in {iterations} active-set iterations"
             z, certificate = _canonical(M_qp, r_qp, C, l, u, z, certificate)
+            if certificate.ok and certificate.unconstrained and Mz.shape[0]:
+                z, certificate = _nearest_start(Mz, rz, C, l, u, z, certificate, z_ls, self._null)
             tried.append(f"{words}: KKT violation {certificate.violation:.1e}, stationarity {certificate.stationarity:.1e}")
             if certificate.ok:
                 if solver == self.qp.name:
@@ -389,6 +393,28 @@ def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[
     if not certificate.ok and found.violation <= FEASIBILITY and found.stationarity <= 10.0 * certificate.stationarity:
         return candidate, found
     return z, certificate
+
+
+def _nearest_start(M, r, C, l, u, z: np.ndarray, certificate: Certificate, z_ls: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, Certificate]:
+    """For a stage whose optimum needs no multiplier but whose least-norm minimiser z_ls breaks a
+    row: its feasible minimiser nearest the stage's start, from z (a feasible minimiser), with
+    its certificate; z itself if that does not certify.
+
+    The minimisers are z_ls + N w (N an orthonormal basis of M's null space, orthogonal to z_ls),
+    so the point is min ½‖w‖² s.t. l ≤ C (z_ls + N w) ≤ u, solved by active-set iterations from
+    z's w. Its rows at a bound are the active set the next tick starts from: the solver's point
+    z touches none (measured on the walk: a fifth of one level's stages went to the QP solver,
+    tick after tick, for that reason), and it is not repeatable."""
+    if N.shape[1] == 0:
+        return z, certificate
+    n = N.shape[1]
+    CN, Cz_ls = C @ N, C @ z_ls
+    w, projection, _ = refine(np.eye(n), np.zeros(n), CN, l - Cz_ls, u - Cz_ls, N.T @ (z - z_ls))
+    if not projection.ok:
+        return z, certificate
+    candidate = z_ls + N @ w
+    found = certify(M, r, C, l, u, candidate)
+    return (candidate, found) if found.ok else (z, certificate)
 
 
 def _spread(mask: np.ndarray, where: np.ndarray) -> np.ndarray:

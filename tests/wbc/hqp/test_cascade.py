@@ -16,7 +16,7 @@ from wbc import bench_peers
 from wbc.compare import CASES
 from wbc.controller import Controller
 from wbc.hqp import certificate
-from wbc.hqp.cascade import HierarchicalQP, _regularised_objective
+from wbc.hqp.cascade import HierarchicalQP, _nearest_start, _regularised_objective
 from wbc.hqp import qp as qp_module
 from wbc.hqp.qp import QPResult
 
@@ -59,6 +59,20 @@ def test_the_next_tick_starts_from_the_active_set_and_reaches_the_same_optimum(b
     solved_on_a_set = [level for level in second.levels if level.detail == "previous tick's active set"]
     assert len(solved_on_a_set) >= qps
     assert np.allclose(second.tau, first.tau, rtol=0.0, atol=1e-9 * np.abs(first.tau).max())
+
+
+def test_an_unbound_optimum_is_moved_to_its_feasible_point_nearest_the_start():
+    """min (z₀ − 1)² s.t. z₁ ≥ 0.5: every (1, z₁ ≥ 0.5) is optimal with no multiplier, the
+    least-norm minimiser (1, 0) breaks the row; from the solver's (1, 2), the point nearest the
+    start is (1, 0.5), its row at the bound (what the next tick's stage starts from)."""
+    M, r = np.array([[1.0, 0.0]]), np.array([-1.0])
+    C, l, u = np.array([[0.0, 1.0]]), np.array([0.5]), np.array([np.inf])
+    z_ls, N = np.array([1.0, 0.0]), np.array([[0.0], [1.0]])
+    solver_point = np.array([1.0, 2.0])
+    found = certificate.certify(M, r, C, l, u, solver_point)
+    assert found.ok and found.unconstrained and not found.active[1].any()
+    z, nearest = _nearest_start(M, r, C, l, u, solver_point, found, z_ls, N)
+    assert nearest.ok and np.allclose(z, [1.0, 0.5], atol=1e-14) and nearest.active[1].tolist() == [True]
 
 
 def test_proxqp_alone_certifies_every_stage_of_the_swaying_trajectory(load_robot):
