@@ -23,13 +23,14 @@ the levels above hold exactly by construction. Forces are scaled by the robot's 
 of the whole body), so that every variable has one scale. A stage is solved exactly on a guessed
 active set and certified by its KKT conditions (``wbc.hqp.certificate``): first the active set it
 had at the previous tick (in a closed loop it rarely changes); where it had none, or its rows
-carry no multiplier, the unconstrained least-squares step; then the chosen QP solver's, refined
-by primal active-set iterations (from the solver's point, or from the stage's start where the
-solver failed: ProxQP declared feasible climbing stages infeasible) and re-solved on its active
-set from the stage's start, so that the solver's rounding never reaches the command
-(``_canonical``); an optimum that needs no multiplier is moved to the feasible minimiser nearest
-the stage's start, whose rows at a bound the next tick starts from (``_nearest_start``). A level
-reports ``solved`` only with such a certificate; otherwise the fallback solver is tried (quadprog
+carry no multiplier, the unconstrained least-squares step; then the chosen QP solver's active
+sets, solved on from the stage's start (failing that: nearest the solver's point, refined by
+primal active-set iterations — from the solver's point, or from the stage's start where the
+solver failed: ProxQP declared feasible climbing stages infeasible — and re-solved on the
+result's active set from the stage's start), so that the solver's rounding never reaches the
+command (``_canonical``); an optimum that needs no multiplier is moved to the feasible minimiser
+nearest the stage's start, whose rows at a bound the next tick starts from (``_nearest_start``).
+A level reports ``solved`` only with such a certificate; otherwise the fallback solver is tried (quadprog
 where installed, else DAQP) and, failing that, the level says what it is (``suboptimal``,
 ``failed``) and ``Command.warning`` says which level, by how much and what was done. After the
 last stage every hard row is checked at the command, and any row broken by more than
@@ -228,7 +229,7 @@ class HierarchicalQP:
                 z, certificate = polish(Mz, rz, C, l, u, np.zeros(k), [remembered])
                 if certificate.ok and not certificate.unconstrained:
                     self.counts["warm"] += 1
-                    return self._take(index, movable, z, certificate.active, "solved", "previous tick's active set", True)
+                    return self._take_certified(index, movable, z, certificate, "solved", "previous tick's active set")
                 # Certified without a multiplier, the rows no longer bind: the least-squares step,
                 # nearest the stage's start, where it is feasible.
                 remembered = None
@@ -242,13 +243,19 @@ class HierarchicalQP:
             z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), [remembered])
             if certificate.ok:
                 self.counts["warm"] += 1
-                return self._take(index, movable, z, certificate.active, "solved", "previous tick's active set", not certificate.unconstrained)
+                return self._take_certified(index, movable, z, certificate, "solved", "previous tick's active set")
         self.counts["qp"] += 1
         H, g = _regularised_objective(M_qp, r_qp)
         tried, best = [], None
         for solver in (self.qp.name, self.fallback) if self.fallback != self.qp.name else (self.qp.name,):
             result = self.qp.solve(index, H, g, C, l, u) if solver == self.qp.name else DIRECT[solver](H, g, C, l, u)
-            z, certificate = polish(M_qp, r_qp, C, l, u, result.z, guesses(C, l, u, result.z, result.dual))
+            # Solved on the solver's active sets from the stage's start: a point that certifies is
+            # then the canonical one already.
+            sets = guesses(C, l, u, result.z, result.dual)
+            z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), sets)
+            canonical = certificate.ok
+            if not canonical:  # nearest the solver's point instead, the most likely to be feasible
+                z, certificate = polish(M_qp, r_qp, C, l, u, result.z, sets)
             words = result.status
             from_start = not result.ok and solver == self.qp.name and _feasible(C, l, u, np.zeros(k))
             if not certificate.ok and from_start:
@@ -259,17 +266,18 @@ class HierarchicalQP:
             elif not certificate.ok and certificate.violation <= REFINE_FROM:
                 z, certificate, iterations = refine(M_qp, r_qp, C, l, u, z)
                 words += f", refined in {iterations} active-set iterations"
-            z, certificate = _canonical(M_qp, r_qp, C, l, u, z, certificate)
+            if not canonical:
+                z, certificate = _canonical(M_qp, r_qp, C, l, u, z, certificate)
             if certificate.ok and certificate.unconstrained and Mz.shape[0]:
                 z, certificate = _nearest_start(Mz, rz, C, l, u, z, certificate, z_ls, self._null)
             tried.append(f"{words}: KKT violation {certificate.violation:.1e}, stationarity {certificate.stationarity:.1e}")
             if certificate.ok:
                 if solver == self.qp.name:
                     self.counts["certified"] += 1
-                    return self._take(index, movable, z, certificate.active, "solved", tried[-1], not certificate.unconstrained)
+                    return self._take_certified(index, movable, z, certificate, "solved", tried[-1])
                 self.counts["fallback"] += 1
                 self._warnings.append(f"{name}: {self.qp.name} did not solve it ({tried[0]}); {solver}'s solution is certified")
-                return self._take(index, movable, z, certificate.active, f"solved:{solver}", "; then ".join(tried), not certificate.unconstrained)
+                return self._take_certified(index, movable, z, certificate, f"solved:{solver}", "; then ".join(tried))
             if best is None or _better(certificate, best[1]):
                 best = (z, certificate)
         detail = "; then ".join(tried)
@@ -277,7 +285,7 @@ class HierarchicalQP:
         z, certificate = best
         if certificate.violation <= ACCEPTABLE:
             self._warnings.append(f"{name}: not certified optimal ({detail}); the best feasible point found is used")
-            return self._take(index, movable, z, certificate.active, "suboptimal", detail, True)
+            return self._take_certified(index, movable, z, certificate, "suboptimal", detail)
         if first:
             return self._relax(name, Mz, rz, detail)
         return self._fail(name, detail)
@@ -287,6 +295,10 @@ class HierarchicalQP:
         self._x = self._x + self._Z @ z
         self._remember(index, movable, active, binding)
         return _Stage(status, detail)
+
+    def _take_certified(self, index, movable, z, certificate: Certificate, status: str, detail: str) -> _Stage:
+        """:meth:`_take` with the active set of z's certificate, binding where it needs a multiplier."""
+        return self._take(index, movable, z, certificate.active, status, detail, not certificate.unconstrained)
 
     def _fail(self, name: str, detail: str) -> _Stage:
         self._warnings.append(f"{name}: no feasible step found ({detail}); the level took no step")
@@ -395,7 +407,9 @@ def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[
     return z, certificate
 
 
-def _nearest_start(M, r, C, l, u, z: np.ndarray, certificate: Certificate, z_ls: np.ndarray, N: np.ndarray) -> tuple[np.ndarray, Certificate]:
+def _nearest_start(
+    M, r, C, l, u, z: np.ndarray, certificate: Certificate, z_ls: np.ndarray, N: np.ndarray
+) -> tuple[np.ndarray, Certificate]:
     """For a stage whose optimum needs no multiplier but whose least-norm minimiser z_ls breaks a
     row: its feasible minimiser nearest the stage's start, from z (a feasible minimiser), with
     its certificate; z itself if that does not certify.

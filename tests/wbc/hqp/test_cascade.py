@@ -177,8 +177,10 @@ def test_a_solver_s_rounding_does_not_reach_the_command(binding, monkeypatch):
 
 def test_a_stage_proxqp_calls_infeasible_is_solved_from_its_start():
     """A level-2 stage of the climb (26 free variables, 106 rows; recorded): ProxQP 0.8 declares
-    it primal infeasible although its start, z = 0, meets every row. The active-set iterations
-    from the start certify it without the fallback solver."""
+    it primal infeasible although its start, z = 0, meets every row. Its point's active sets,
+    solved on from the start, certify the stage without the fallback solver (solved on nearest
+    its point they did not: the active-set iterations from the start were needed, the path
+    ``test_a_level_proxqp_fails_is_refined_from_the_stage_start`` forces)."""
     data = np.load(Path(__file__).parent / "data" / "climb_stage_proxqp_infeasible.npz")
     hqp = HierarchicalQP()
     hqp._x, hqp._Z, hqp._C, hqp._l, hqp._u, hqp._first = data["x"], data["Z"], data["C"], data["l"], data["u"], bool(data["first"])
@@ -190,5 +192,5 @@ def test_a_stage_proxqp_calls_infeasible_is_solved_from_its_start():
     H, g = _regularised_objective(M @ Z / scale, (M @ x + r) / scale)
     assert not qp_module.QPSolver("proxqp").solve(1, H, g, C, l, u).ok
     stage = hqp._stage(int(data["index"]), "level2", M, r)
-    assert stage.status == "solved" and "refined from the stage's start" in stage.detail
-    assert hqp.counts["fallback"] == 0 and not hqp._warnings
+    assert stage.status == "solved" and stage.detail.startswith("proxqp:proxqp_primal_infeasible")
+    assert hqp.counts["certified"] == 1 and hqp.counts["fallback"] == 0 and not hqp._warnings
