@@ -7,10 +7,9 @@ environment. Measured forces of compliant contacts enter b + g as known terms.
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -156,7 +155,7 @@ def build(
     return TickProblem(robot, robot.A, b, robot.g, robot.S, Jc, drift, rigid, slices, levels, weights)
 
 
-@functools.lru_cache(maxsize=1024)
+@lru_cache(maxsize=1024)
 def _row_weights(tasks: tuple[tuple[float, int], ...]) -> np.ndarray:
     """Each row's weight (read-only) on a level of tasks with these (weight, rows)."""
     weights = np.repeat([w for w, _ in tasks], [m for _, m in tasks]).astype(float)

@@ -30,11 +30,11 @@ solver failed: ProxQP declared feasible climbing stages infeasible — and re-so
 result's active set from the stage's start), so that the solver's rounding never reaches the
 command (``_canonical``); an optimum that needs no multiplier is moved to the feasible minimiser
 nearest the stage's start, whose rows at a bound the next tick starts from (``_nearest_start``).
-A level reports ``solved`` only with such a certificate; otherwise the fallback solver is tried (quadprog
-where installed, else DAQP) and, failing that, the level says what it is (``suboptimal``,
-``failed``) and ``Command.warning`` says which level, by how much and what was done. After the
-last stage every hard row is checked at the command, and any row broken by more than
-``HARD_TOLERANCE`` is named in the warning.
+A level reports ``solved`` only with such a certificate; otherwise the fallback solver is tried
+(quadprog where installed, else DAQP) and, failing that, the level says what it is
+(``suboptimal``, ``failed``) and ``Command.warning`` says which level, by how much and what was
+done. After the last stage every hard row is checked at the command, and any row broken by more
+than ``HARD_TOLERANCE`` is named in the warning.
 """
 
 from __future__ import annotations
@@ -203,8 +203,9 @@ class HierarchicalQP:
         In turn, until one certifies: the stage solved on the active set this stage had at the
         previous tick, if its rows bound the solution then; the unconstrained least-squares step;
         the stage solved on the previous tick's active set, if not tried yet; the chosen QP
-        solver's active set, refined by primal active-set iterations (from the stage's start if
-        the solver failed and the start is feasible); the fallback solver's.
+        solver's active sets, solved on from the stage's start, else nearest its point and
+        refined by primal active-set iterations (from the stage's start if the solver failed and
+        the start is feasible); the fallback solver's.
         """
         x, Z = self._x, self._Z
         k = Z.shape[1]
@@ -391,7 +392,7 @@ def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, 
 
 
 def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[np.ndarray, Certificate]:
-    """The optimum on z's active set nearest the stage's start (z = 0), with its certificate, if
+    """The optimum on z's active set (its ``certificate``'s) nearest the stage's start (z = 0), with its certificate, if
     it certifies, or if z did not and it is feasible and about as stationary; else z.
 
     Where the stage's optimum is not unique, the point the solver and the refinement reach
@@ -399,7 +400,7 @@ def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[
     its arrays lie in memory (measured: one stage QP solved 20 times in one process, fresh
     workspaces, gave points up to 1.8e-7 apart; two runs of the same push demo fell 1 ms apart).
     Its active set is repeatable, and so is this point."""
-    candidate, found = polish(M, r, C, l, u, np.zeros(z.shape[0]), [active_set(C, l, u, z)])
+    candidate, found = polish(M, r, C, l, u, np.zeros(z.shape[0]), [certificate.active])
     if found.ok:
         return candidate, found
     if not certificate.ok and found.violation <= FEASIBILITY and found.stationarity <= 10.0 * certificate.stationarity:
