@@ -22,13 +22,14 @@ set is exactly its feasible points with the optimal J_i q̈, however many inequa
 the levels above hold exactly by construction. Forces are scaled by the robot's mass (accelerations
 of the whole body), so that every variable has one scale. A stage is solved exactly on a guessed
 active set and certified by its KKT conditions (``wbc.hqp.certificate``): first the active set it
-had at the previous tick (in a closed loop it rarely changes); where it had none, or its rows
-carry no multiplier, the unconstrained least-squares step; then the chosen QP solver's active
-sets, solved on from the stage's start (failing that: nearest the solver's point, refined by
-primal active-set iterations — from the solver's point, or from the stage's start where the
-solver failed: ProxQP declared feasible climbing stages infeasible — and re-solved on the
-result's active set from the stage's start), so that the solver's rounding never reaches the
-command (``_canonical``); an optimum that needs no multiplier is moved to the feasible minimiser
+had at the previous tick (in a closed loop it rarely changes; where it no longer certifies,
+changed by one step: the rows its point breaks added, or one row released); where it
+had none, or its rows carry no multiplier, the unconstrained least-squares step; then the chosen
+QP solver's active sets, solved on from the stage's start (failing that: nearest the solver's
+point, refined by primal active-set iterations — from the solver's point, or from the stage's
+start where the solver failed: ProxQP declared feasible climbing stages infeasible — and
+re-solved on the result's active set from the stage's start), so that the solver's rounding never
+reaches the command (``_canonical``); an optimum that needs no multiplier is moved to the feasible minimiser
 nearest the stage's start, whose rows at a bound the next tick starts from (``_nearest_start``).
 A level reports ``solved`` only with such a certificate; otherwise the fallback solver is tried
 (quadprog where installed, else DAQP) and, failing that, the level says what it is
@@ -48,7 +49,18 @@ import numpy as np
 
 from tasks.stack import Stack
 from wbc.formulation import TickProblem
-from wbc.hqp.certificate import FEASIBILITY, ActiveSet, Certificate, active_set, certify, guesses, polish, refine
+from wbc.hqp.certificate import (
+    FEASIBILITY,
+    ActiveSet,
+    Certificate,
+    active_set,
+    certify,
+    guesses,
+    most_negative_multiplier,
+    polish,
+    refine,
+    solve_on,
+)
 from wbc.hqp.constraints import hard_constraints
 from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
 from wbc.hqp.qp import DIRECT, QPSolver, fallback_solver
@@ -201,7 +213,8 @@ class HierarchicalQP:
         space the next stages keep (``self._null``).
 
         In turn, until one certifies: the stage solved on the active set this stage had at the
-        previous tick, if its rows bound the solution then; the unconstrained least-squares step;
+        previous tick (or on it changed by one step, ``_on_previous_active_set``), if its rows
+        bound the solution then; the unconstrained least-squares step;
         the stage solved on the previous tick's active set, if not tried yet; the chosen QP
         solver's active sets, solved on from the stage's start, else nearest its point and
         refined by primal active-set iterations (from the stage's start if the solver failed and
@@ -227,10 +240,10 @@ class HierarchicalQP:
                 # Rows bound this stage at the previous tick: they most likely still do, and the
                 # unconstrained step would break them. Only the null space is needed first.
                 self._null = null_space(Mz, k)
-                z, certificate = polish(Mz, rz, C, l, u, np.zeros(k), [remembered])
+                z, certificate, detail = _on_previous_active_set(Mz, rz, C, l, u, remembered)
                 if certificate.ok and not certificate.unconstrained:
                     self.counts["warm"] += 1
-                    return self._take_certified(index, movable, z, certificate, "solved", "previous tick's active set")
+                    return self._take_certified(index, movable, z, certificate, "solved", detail)
                 # Certified without a multiplier, the rows no longer bind: the least-squares step,
                 # nearest the stage's start, where it is feasible.
                 remembered = None
@@ -241,10 +254,10 @@ class HierarchicalQP:
             return self._relax(name, Mz, rz, "level 0's fixed rows are broken") if first else self._fail(name, "fixed rows broken")
         M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
         if remembered is not None:
-            z, certificate = polish(M_qp, r_qp, C, l, u, np.zeros(k), [remembered])
+            z, certificate, detail = _on_previous_active_set(M_qp, r_qp, C, l, u, remembered)
             if certificate.ok:
                 self.counts["warm"] += 1
-                return self._take_certified(index, movable, z, certificate, "solved", "previous tick's active set")
+                return self._take_certified(index, movable, z, certificate, "solved", detail)
         self.counts["qp"] += 1
         H, g = _regularised_objective(M_qp, r_qp)
         tried, best = [], None
@@ -389,6 +402,32 @@ def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, 
     H = Mz.T @ Mz
     size = float(np.linalg.norm(H))
     return H / size + TIKHONOV * np.eye(k), Mz.T @ rz / size
+
+
+def _on_previous_active_set(M, r, C, l, u, remembered: ActiveSet) -> tuple[np.ndarray, Certificate, str]:
+    """The stage solved on the active set it had at the previous tick, from its start; if that
+    does not certify, once more on that set changed by one step: where the point breaks rows,
+    with them added at the bound each breaks (in a closed loop the active set mostly grows or
+    shrinks by a row from one tick to the next), and where it is feasible, without the row whose
+    multiplier has the wrong sign. Returns the point, its certificate and what was done ("" if
+    neither certified)."""
+    start = np.zeros(C.shape[1])
+    z, certificate = solve_on(M, r, C, l, u, remembered, start)
+    if certificate.ok:
+        return z, certificate, "previous tick's active set"
+    upper, lower = remembered
+    if certificate.violation > FEASIBILITY:
+        Cz = C @ z
+        at_upper = upper | (Cz - u > FEASIBILITY)
+        changed, change = (at_upper, (lower | (l - Cz > FEASIBILITY)) & ~at_upper), "with the rows it broke added"
+    else:
+        worst = most_negative_multiplier(M, r, C, remembered, z)
+        if worst is None:
+            return z, certificate, ""
+        changed, change = (upper.copy(), lower.copy()), "with a row released"
+        changed[0][worst] = changed[1][worst] = False
+    repaired, found = solve_on(M, r, C, l, u, changed, start)
+    return (repaired, found, f"previous tick's active set {change}") if found.ok else (z, certificate, "")
 
 
 def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[np.ndarray, Certificate]:

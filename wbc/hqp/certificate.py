@@ -116,14 +116,39 @@ def polish(
         if key in seen:
             continue
         seen.add(key)
-        active = upper | lower
-        candidate = _least_squares_on(M, r, C[active], np.where(upper, u, l)[active], z)
-        certificate = certify(M, r, C, l, u, candidate)
+        candidate, certificate = solve_on(M, r, C, l, u, (upper, lower), z)
         if certificate.ok:
             return candidate, certificate
         if certificate.violation <= FEASIBILITY and (best is None or certificate.stationarity < best[1].stationarity):
             best = (candidate, certificate)
     return best or (z, certify(M, r, C, l, u, z))
+
+
+def solve_on(
+    M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray, active: ActiveSet, z: np.ndarray
+) -> tuple[np.ndarray, Certificate]:
+    """The stage solved exactly with the rows of ``active`` at their bound (the solution nearest
+    z), and its certificate."""
+    upper, lower = active
+    held = upper | lower
+    candidate = _least_squares_on(M, r, C[held], np.where(upper, u, l)[held], z)
+    return candidate, certify(M, r, C, l, u, candidate)
+
+
+def most_negative_multiplier(
+    M: np.ndarray, r: np.ndarray, C: np.ndarray, active: ActiveSet, z: np.ndarray
+) -> int | None:
+    """The row of ``active`` whose least-squares multiplier at z has the most negative sign
+    (releasing it lowers the objective), or None if none has."""
+    upper, lower = active
+    rows = np.flatnonzero(upper | lower)
+    if not rows.size:
+        return None
+    signs = np.where(upper[rows], 1.0, -1.0)
+    gradient = M.T @ (M @ z + r)
+    multipliers = np.linalg.lstsq((C[rows] * signs[:, None]).T, -gradient, rcond=None)[0]
+    worst = int(np.argmin(multipliers))
+    return int(rows[worst]) if multipliers[worst] < 0 else None
 
 
 def refine(
@@ -142,15 +167,11 @@ def refine(
             if certificate.ok:
                 return z, certificate, iteration
             # Optimal on the working set but not overall: drop the row whose multiplier has the
-            # most negative sign (least squares multipliers of the working set).
-            rows = np.flatnonzero(active)
-            signs = np.where(upper[rows], 1.0, -1.0)
-            gradient = M.T @ (M @ z + r)
-            multipliers = np.linalg.lstsq((C[rows] * signs[:, None]).T, -gradient, rcond=None)[0]
-            worst = int(np.argmin(multipliers)) if rows.size else -1
-            if worst < 0 or multipliers[worst] >= 0:
+            # most negative sign.
+            worst = most_negative_multiplier(M, r, C, (upper, lower), z)
+            if worst is None:
                 return z, certificate, iteration
-            upper[rows[worst]] = lower[rows[worst]] = False
+            upper[worst] = lower[worst] = False
             continue
         Cd = C @ step
         Cz = C @ z

@@ -16,7 +16,7 @@ from wbc import bench_peers
 from wbc.compare import CASES
 from wbc.controller import Controller
 from wbc.hqp import certificate
-from wbc.hqp.cascade import HierarchicalQP, _nearest_start, _regularised_objective
+from wbc.hqp.cascade import HierarchicalQP, _nearest_start, _on_previous_active_set, _regularised_objective
 from wbc.hqp import qp as qp_module
 from wbc.hqp.qp import QPResult
 
@@ -73,6 +73,37 @@ def test_an_unbound_optimum_is_moved_to_its_feasible_point_nearest_the_start():
     assert found.ok and found.unconstrained and not found.active[1].any()
     z, nearest = _nearest_start(M, r, C, l, u, solver_point, found, z_ls, N)
     assert nearest.ok and np.allclose(z, [1.0, 0.5], atol=1e-14) and nearest.active[1].tolist() == [True]
+
+
+def test_a_previous_active_set_whose_point_breaks_a_row_gets_it_added():
+    """min ½‖z − (2, 2)‖² s.t. z₀ ≤ 1, z₁ ≤ 1. The previous tick's set {z₁ ≤ 1} gives (2, 1),
+    which breaks z₀ ≤ 1; with that row added, (1, 1) certifies, both rows binding."""
+    M, r = np.eye(2), np.array([-2.0, -2.0])
+    C, l, u = np.eye(2), np.full(2, -np.inf), np.array([1.0, 1.0])
+    previous = (np.array([False, True]), np.array([False, False]))
+    z, found, detail = _on_previous_active_set(M, r, C, l, u, previous)
+    assert found.ok and not found.unconstrained and np.allclose(z, [1.0, 1.0], atol=1e-14)
+    assert found.active[0].tolist() == [True, True] and detail == "previous tick's active set with the rows it broke added"
+
+
+def test_a_previous_active_set_with_a_row_that_no_longer_binds_gets_it_released():
+    """min ½‖z − (−1, 2)‖² s.t. z₀ ≤ 1, z₁ ≤ 0: on both rows (1, 0) is feasible but z₀ ≤ 1 pulls
+    the wrong way (multiplier −2); released, (−1, 0) certifies on z₁ ≤ 0 alone."""
+    M, r = np.eye(2), np.array([1.0, -2.0])
+    C, l, u = np.eye(2), np.full(2, -np.inf), np.array([1.0, 0.0])
+    previous = (np.array([True, True]), np.array([False, False]))
+    z, found, detail = _on_previous_active_set(M, r, C, l, u, previous)
+    assert found.ok and np.allclose(z, [-1.0, 0.0], atol=1e-14) and found.active[0].tolist() == [False, True]
+    assert detail == "previous tick's active set with a row released"
+
+
+def test_a_previous_active_set_two_steps_away_is_left_to_the_qp():
+    """Two rows to release: one step does not certify, and the stage says nothing was found."""
+    M, r = np.eye(2), np.array([1.0, 1.0])
+    C, l, u = np.eye(2), np.full(2, -np.inf), np.array([0.0, 0.0])
+    previous = (np.array([True, True]), np.array([False, False]))
+    _, found, detail = _on_previous_active_set(M, r, C, l, u, previous)
+    assert not found.ok and detail == ""
 
 
 def test_proxqp_alone_certifies_every_stage_of_the_swaying_trajectory(load_robot):

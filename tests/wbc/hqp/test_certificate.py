@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.hqp.certificate import STATIONARITY, certify, polish, refine
+from wbc.hqp.certificate import STATIONARITY, certify, most_negative_multiplier, polish, refine, solve_on
 
 # min ½‖z − (2, 0)‖² s.t. z₀ ≤ 1 (its optimum (1, 0) binds the row) or z₀ ≤ 3 (it does not).
 M, r = np.eye(2), np.array([-2.0, 0.0])
@@ -43,3 +43,18 @@ def test_polish_solves_on_the_first_active_set_that_certifies():
 def test_refine_reaches_the_optimum_from_a_feasible_start():
     z, cert, iterations = refine(M, r, C, l, np.array([1.0]), np.array([-1.0, 5.0]))
     assert cert.ok and np.allclose(z, [1.0, 0.0], atol=1e-12) and 1 <= iterations <= 3
+
+
+def test_solve_on_returns_the_candidate_even_where_it_breaks_a_row():
+    """On no row at all, (2, 0) is the candidate; it breaks z₀ ≤ 1 by 1 and says so."""
+    nothing = (np.array([False]), np.array([False]))
+    z, cert = solve_on(M, r, C, l, np.array([1.0]), nothing, np.zeros(2))
+    assert np.allclose(z, [2.0, 0.0], atol=1e-14) and np.isclose(cert.violation, 1.0) and not cert.ok
+
+
+def test_the_row_to_release_is_the_one_whose_multiplier_has_the_wrong_sign():
+    """Held at z₀ = 3 (upper bound) with the optimum at z₀ = 2 below it, the row pulls the wrong
+    way; held at z₀ = 1 it does not."""
+    row = (np.array([True]), np.array([False]))
+    assert most_negative_multiplier(M, r, C, row, np.array([3.0, 0.0])) == 0
+    assert most_negative_multiplier(M, r, C, row, np.array([1.0, 0.0])) is None
