@@ -116,13 +116,20 @@ class Controller:
         behaviour steps there (its schedule, its stack by :meth:`use`, its references), reading
         this tick's kinematics without a second update. Its time is ``timings["prepare"]``, not
         part of ``timings["total"]`` (the controller's own)."""
-        # Small dense algebra is fastest on one thread; BLAS's default threading made a 0.9 ms
-        # tick 15 ms on a loaded 2-core machine and runs non-repeatable.
-        with _THREADS.limit(limits=1):
-            return self._tick(q, v, sensed, prepare)
-
-    def _tick(self, q, v, sensed: Mapping[str, np.ndarray] | None, prepare: Callable[[Robot], None] | None) -> Command:
         start = time.perf_counter()
+        # Small dense algebra is fastest on one thread; BLAS's default threading made a 0.9 ms
+        # tick 15 ms on a loaded 2-core machine and runs non-repeatable. Limiting the pools costs
+        # 14 µs, reading their sizes 1.4 µs: they are limited only where they are not one thread.
+        if any(pool.num_threads != 1 for pool in _THREADS.lib_controllers):
+            with _THREADS.limit(limits=1):
+                return self._tick(q, v, sensed, prepare, start)
+        return self._tick(q, v, sensed, prepare, start)
+
+    def _tick(
+        self, q, v, sensed: Mapping[str, np.ndarray] | None, prepare: Callable[[Robot], None] | None, start: float
+    ) -> Command:
+        """The tick; ``start`` is when :meth:`tick` was called (``timings["total"]`` counts from it)."""
+        begun = time.perf_counter()
         self.robot.update(q, v)
         updated = time.perf_counter()
         if prepare is not None:
@@ -133,7 +140,7 @@ class Controller:
         command = self._solve(problem)
         done = time.perf_counter()
         own = done - start - (prepared - updated)
-        command.timings = {"update": updated - start, "prepare": prepared - updated, "rows": built - prepared, "solve": done - built, "total": own}
+        command.timings = {"update": updated - begun, "prepare": prepared - updated, "rows": built - prepared, "solve": done - built, "total": own}
         if not np.all(np.isfinite(command.tau)):
             command.warning = f"{self.backend} returned a non-finite torque; holding the previous command. {command.warning}"
             command.tau = self._last_tau.copy()

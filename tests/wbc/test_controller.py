@@ -292,6 +292,25 @@ def test_prepare_runs_between_the_update_and_the_rows(load_robot):
     assert command.timings["prepare"] >= 0 and command.timings["total"] > 0
 
 
+@pytest.mark.parametrize("outside", [1, 2])
+def test_the_tick_runs_its_linear_algebra_on_one_thread_and_leaves_the_pools_as_they_were(load_robot, outside):
+    import threadpoolctl
+
+    from wbc.stacks import humanoid_standing
+
+    robot = load_robot("humanoid")
+    q = robot.configuration("stand")
+    controller = Controller(robot, humanoid_standing(robot, q))
+    def sizes():
+        return {pool["num_threads"] for pool in threadpoolctl.threadpool_info()}
+
+    inside = []
+    with threadpoolctl.threadpool_limits(limits=outside):
+        controller.tick(q, np.zeros(robot.nv), prepare=lambda _: inside.append(sizes()))
+        after = sizes()
+    assert inside == [{1}] and after == {outside}
+
+
 def test_relative_effort_spends_each_motor_by_its_own_limit(load_robot):
     """TorqueLimits(effort="relative"): on the ladder (feet and two grasps: internal forces free),
     the last stage minimises Σ (Γᵢ / τ_max,ᵢ)² instead of Σ Γᵢ², leaving the levels above as
