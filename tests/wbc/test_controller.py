@@ -301,6 +301,7 @@ def test_the_tick_runs_its_linear_algebra_on_one_thread_and_leaves_the_pools_as_
     robot = load_robot("humanoid")
     q = robot.configuration("stand")
     controller = Controller(robot, humanoid_standing(robot, q))
+
     def sizes():
         return {pool["num_threads"] for pool in threadpoolctl.threadpool_info()}
 

@@ -23,14 +23,15 @@ the levels above hold exactly by construction. Forces are scaled by the robot's 
 of the whole body), so that every variable has one scale. A stage is solved exactly on a guessed
 active set and certified by its KKT conditions (``wbc.hqp.certificate``): first the active set it
 had at the previous tick (in a closed loop it rarely changes; where it no longer certifies,
-changed by one step: the rows its point breaks added, or one row released); where it
-had none, or its rows carry no multiplier, the unconstrained least-squares step; then the chosen
-QP solver's active sets, solved on from the stage's start (failing that: nearest the solver's
+changed by one step: the rows its point breaks added, or one row released); where it had none,
+or its rows carry no multiplier, the unconstrained least-squares step; then the chosen QP
+solver's active sets, solved on from the stage's start (failing that: nearest the solver's
 point, refined by primal active-set iterations — from the solver's point, or from the stage's
 start where the solver failed: ProxQP declared feasible climbing stages infeasible — and
-re-solved on the result's active set from the stage's start), so that the solver's rounding never
-reaches the command (``_canonical``); an optimum that needs no multiplier is moved to the feasible minimiser
-nearest the stage's start, whose rows at a bound the next tick starts from (``_nearest_start``).
+re-solved on the result's active set from the stage's start), so that the solver's rounding
+never reaches the command (``_canonical``); an optimum that needs no multiplier is moved to the
+feasible minimiser nearest the stage's start, whose rows at a bound the next tick starts from
+(``_nearest_start``).
 A level reports ``solved`` only with such a certificate; otherwise the fallback solver is tried
 (quadprog where installed, else DAQP) and, failing that, the level says what it is
 (``suboptimal``, ``failed``) and ``Command.warning`` says which level, by how much and what was
