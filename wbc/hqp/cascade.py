@@ -225,11 +225,17 @@ class HierarchicalQP:
         k = Z.shape[1]
         scale = max(float(np.abs(M).max(initial=0.0)), 1e-12)
         Mz = (M @ Z) / scale
+        fixed = k == 0 or np.abs(Mz).max(initial=0.0) < NEGLIGIBLE
+        if fixed and not self._first:
+            # The levels above fix this one, and x meets level 0's rows: it did at the stage
+            # above, whose bounds contained it (the final check would name any row broken).
+            self._null = None
+            return _Stage("no freedom left")
         rz = (M @ x + r) / scale
         C, l, u, movable, fixed_ok = self._reduced_inequalities(x, Z)
         first, self._first = self._first, False
         remembered, binding = self._remembered(index, movable)
-        if k == 0 or np.abs(Mz).max(initial=0.0) < NEGLIGIBLE:
+        if fixed:
             self._null = np.eye(k)
             if fixed_ok and _feasible(C, l, u, np.zeros(k)):
                 return _Stage("no freedom left")
@@ -380,8 +386,10 @@ class HierarchicalQP:
         return Cz * scale[:, None], lower * scale, upper * scale, movable, fixed_ok
 
     def _hold(self) -> None:
-        """Keep the last stage's quantity fixed from now on: restrict Z to its null space."""
-        self._Z = self._Z @ self._null
+        """Keep the last stage's quantity fixed from now on: restrict Z to its null space (None:
+        the stage could not move it)."""
+        if self._null is not None:
+            self._Z = self._Z @ self._null
 
 
 @functools.lru_cache(maxsize=64)

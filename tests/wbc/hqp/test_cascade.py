@@ -177,6 +177,20 @@ def test_a_level_with_no_freedom_still_meets_level_0(load_robot):
     assert np.all(np.abs(command.tau) <= robot.limits.tau_max + 1e-6)
 
 
+def test_a_lower_level_the_levels_above_fix_takes_no_step(load_robot):
+    """Below a posture of every joint nothing is left to move q̈: a chest orientation level there
+    reports ``no freedom left`` and changes nothing (the command is that of the stack without it)."""
+    robot = load_robot("humanoid")
+    q = robot.configuration("stand")
+    feet = [Contact(f, "plane", size=(0.25, 0.11), mu=0.8) for f in ("l_sole", "r_sole")]
+    chest = FrameTask("torso", axes=("rx", "ry", "rz"), name="chest")
+    state = (q, 0.1 * np.random.default_rng(5).normal(size=robot.nv))
+    with_chest = Controller(robot, Stack(CoMTask() / PostureTask() / chest, contacts=feet)).tick(*state)
+    without = Controller(robot, Stack(CoMTask() / PostureTask(), contacts=copy.deepcopy(feet))).tick(*state)
+    assert with_chest.levels[2].status == "no freedom left" and with_chest.warning == ""
+    np.testing.assert_allclose(with_chest.tau, without.tau, rtol=0, atol=1e-9)
+
+
 def test_a_com_task_with_no_contact_reports_its_broken_torque_limits(load_robot):
     """Falling with a tight torque limit: the first level has no freedom to lift the CoM; any
     broken limit is named in the warning."""
