@@ -214,12 +214,12 @@ class HierarchicalQP:
         space the next stages keep (``self._null``).
 
         In turn, until one certifies: the stage solved on the active set this stage had at the
-        previous tick (or on it changed by one step, ``_on_previous_active_set``), if its rows
-        bound the solution then; the unconstrained least-squares step;
-        the stage solved on the previous tick's active set, if not tried yet; the chosen QP
-        solver's active sets, solved on from the stage's start, else nearest its point and
-        refined by primal active-set iterations (from the stage's start if the solver failed and
-        the start is feasible); the fallback solver's.
+        previous tick, or on it changed by one step (``_on_previous_active_set``), if its rows
+        bound the solution then; the unconstrained least-squares step; the same on the previous
+        tick's active set, if not tried yet; the chosen QP solver's active sets, solved on from
+        the stage's start, else nearest its point and refined by primal active-set iterations
+        (from the stage's start if the solver failed and the start is feasible); the fallback
+        solver's. A level below the first that the levels above fix returns at once.
         """
         x, Z = self._x, self._Z
         k = Z.shape[1]
@@ -245,14 +245,16 @@ class HierarchicalQP:
         else:
             if fixed_ok and binding:
                 # Rows bound this stage at the previous tick: they most likely still do, and the
-                # unconstrained step would break them. Only the null space is needed first.
+                # unconstrained step would break them. Only the null space is needed first (the
+                # least-squares step as well cost 0.18 M more instructions a tick on the swaying
+                # states than computing the null space twice where this falls through).
                 self._null = null_space(Mz, k)
                 z, certificate, detail = _on_previous_active_set(Mz, rz, C, l, u, remembered)
                 if certificate.ok and not certificate.unconstrained:
                     self.counts["warm"] += 1
                     return self._take_certified(index, movable, z, certificate, "solved", detail)
-                # Certified without a multiplier, the rows no longer bind: the least-squares step,
-                # nearest the stage's start, where it is feasible.
+                # Not certified, or certified without a multiplier (the rows no longer bind): the
+                # least-squares step, nearest the stage's start, where it is feasible.
                 remembered = None
             z_ls, self._null = least_squares_and_null_space(Mz, rz)
         if fixed_ok and _feasible(C, l, u, z_ls):
