@@ -158,7 +158,7 @@ class HierarchicalQP:
         nv, nf = p.nv, p.nf
         hard = hard_constraints(p, stack, self._rows_cache)
         # Forces as accelerations of the whole mass: the variables x̃ = x / d share one scale.
-        d = _variable_scales(nv, nf, p.robot.mass)
+        d = variable_scales(nv, nf, p.robot.mass)
         scaled = hard.unit_rows(d)
         self._x, self._Z = least_squares_and_null_space(scaled.A, -scaled.b)
         self._C, self._l, self._u = scaled.C, scaled.l, scaled.u
@@ -195,8 +195,10 @@ class HierarchicalQP:
             start = time.perf_counter()
             stage = _Stage("no freedom left")
             if objective is not None:
-                stage = self._stage(len(reports), name, *objective())
-                self._hold()
+                last = name == "regularisation:torque"
+                stage = self._stage(len(reports), name, *objective(), last=last)
+                if not last:
+                    self._hold()
             reports.append(LevelReport(name, float("nan"), stage.status, time.perf_counter() - start, stage.detail))
         x = self._x * d
         broken, active = hard.check(x, HARD_TOLERANCE, ACTIVE_TOLERANCE)
@@ -209,9 +211,9 @@ class HierarchicalQP:
 
     # ---- one stage ------------------------------------------------------------------------------
 
-    def _stage(self, index: int, name: str, M: np.ndarray, r: np.ndarray) -> _Stage:
+    def _stage(self, index: int, name: str, M: np.ndarray, r: np.ndarray, last: bool = False) -> _Stage:
         """min ½‖M x + r‖² over x = x̂ + Z z under the inequalities; updates x̂ and sets the null
-        space the next stages keep (``self._null``).
+        space the next stages keep (``self._null``; none may be set after the ``last`` stage).
 
         In turn, until one certifies: the stage solved on the active set this stage had at the
         previous tick, or on it changed by one step (``_on_previous_active_set``), if its rows
@@ -245,13 +247,13 @@ class HierarchicalQP:
         else:
             if fixed_ok and binding:
                 # Rows bound this stage at the previous tick: they most likely still do, and the
-                # unconstrained step would break them. Only the null space is needed first (the
-                # least-squares step as well cost 0.18 M more instructions a tick on the swaying
-                # states than computing the null space twice where this falls through).
-                self._null = null_space(Mz, k)
+                # unconstrained step would break them. Only the null space is needed once it
+                # certifies, and none after the last stage (the least-squares step as well cost
+                # 0.18 M more instructions a tick on the swaying states).
                 z, certificate, detail = _on_previous_active_set(Mz, rz, C, l, u, remembered)
                 if certificate.ok and not certificate.unconstrained:
                     self.counts["warm"] += 1
+                    self._null = None if last else null_space(Mz, k)
                     return self._take_certified(index, movable, z, certificate, "solved", detail)
                 # Not certified, or certified without a multiplier (the rows no longer bind): the
                 # least-squares step, nearest the stage's start, where it is feasible.
@@ -395,7 +397,7 @@ class HierarchicalQP:
 
 
 @functools.lru_cache(maxsize=64)
-def _variable_scales(nv: int, nf: int, mass: float) -> np.ndarray:
+def variable_scales(nv: int, nf: int, mass: float) -> np.ndarray:
     """d, read-only: x = d x̃, each contact force a mass (kg) times an acceleration."""
     d = np.concatenate([np.ones(nv), np.full(nf, mass)])
     d.flags.writeable = False
