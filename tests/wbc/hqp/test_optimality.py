@@ -41,19 +41,20 @@ RELATIVE = {0.03: 1e-6, 0.15: 3e-5}
 ABSOLUTE = 1e-9
 """A certified level's residual may exceed what it could reach by RELATIVE[reach] of it plus ABSOLUTE.
 
+What a level can reach is the reference's optimum *less what its slack bought* (the bound of
+:func:`reference_level`): the reference must allow the rows a slack beyond our own command's
+rounding (quadprog finds the held values inconsistent otherwise), and where a level's optimum
+sits on a thin face of the feasible set that slack alone lowers it. On an AMD EPYC (OpenBLAS's
+Haswell kernels) the reference without that correction put state 20 of the default 3 cm run
+1.9e-6 below ours on the posture: its slack, 1.15e-8 there, bought 6.9e-3 of the 3694.88
+residual by its multipliers, of a gap of 7.0e-3 (ours is 2.3e-8 above the corrected reach).
+
 At 3 cm the 1e-6 asked. At 15 cm, where a level above saturates the contact and torque limits,
-the levels below live on a face of the feasible set as thin as the solvers' tolerance, and what
-they can reach moves when that face is widened by the rounding of our own command. Measured on
-the slow run's 2 × 210 states, for every solver option, since a stage's bounds contain its start
-and no more (``HierarchicalQP._reduced_inequalities``): no certified level more than 1.2e-7
-above its reach at 3 cm; at 15 cm 7 of ~680 more than 1e-6 above, the worst 1.5e-5 (before:
-33 and 73 levels more than 1e-6 above, the worst 3.1e-5 and 7.3e-5, one 8e-4 with quadprog and
-Clarabel). The figures are in the README. The 15 cm excess is not the reference's uniform slack:
-held instead to our own violation row by row (plus 1e-12, widened only where quadprog found the
-held values inconsistent), it left 6 of the 679 ProxQP levels more than 1e-6 above (scratch run);
-on the worst state of this test (1.5e-5), the reference broke rows by 1.2e-10 where ours broke
-them by 1.5e-11, and held to ours row by row its excess fell below 3.4e-6: at 15 cm a level's
-reach moves by ~1e-5 for ~1e-10 of row violation."""
+the levels below live on faces as thin as the solvers' tolerance, and what they can reach moves
+by ~1e-5 for ~1e-10 of row violation, our own command's included. Measured with ProxQP on this
+machine, certified levels more than 1e-6 above their reach, without → with the correction:
+default run 1 → 0 of 145 at 3 cm (worst 1.9e-6 → 5.1e-7); slow run 2 → 0 of 682 at 3 cm (worst
+7.6e-5 → 8e-7), 5 → 2 of 678 at 15 cm (worst 1.5e-5 → 1.2e-5). The figures are in the README."""
 STRICT = 1e-6
 """The first level (nothing above it) must be within STRICT of the reference's optimum."""
 HARD = 1e-7
@@ -100,7 +101,11 @@ def _null_space_form(E, e):
 
 def reference_level(E, e, C, lo, hi, M, r, slack=1e-11):
     """argmin ½‖M x + r‖² s.t. E x = e, lo − slack ≤ C x ≤ hi + slack (quadprog, proximal-point
-    iterations)."""
+    iterations), and what the slack bought: Σ λᵢ · slack, λ the rows' multipliers at the optimum.
+
+    The optimal value v(s) of a convex QP is a convex function of its bounds' slack s, with
+    v'(s) = −Σ λᵢ(s), so v(0) ≥ v(s) + Σ λᵢ(s) · s: without the slack the level could reach no
+    lower than ½‖M x + r‖² plus what is returned (a lower bound, not an estimate)."""
     x0, Z = _null_space_form(E, e)
     scale = max(np.abs(M).max(), 1e-12)
     Mz, rz = M @ Z / scale, (M @ x0 + r) / scale
@@ -114,18 +119,21 @@ def reference_level(E, e, C, lo, hi, M, r, slack=1e-11):
     eps = 1e-8 * max(1.0, np.linalg.norm(H, 2))
     z = np.zeros(Z.shape[1])
     for _ in range(300):
-        z_next = quadprog.solve_qp(H + eps * np.eye(len(z)), -(g - eps * z), G, h - slack)[0]
+        solution = quadprog.solve_qp(H + eps * np.eye(len(z)), -(g - eps * z), G, h - slack)
+        z_next, multipliers = solution[0], solution[4]  # at z_next = z the prox term's gradient is 0
         done = np.linalg.norm(z_next - z) <= 1e-12 * (1.0 + np.linalg.norm(z))
         z = z_next
         if done:
             break
-    return x0 + Z @ z
+    return x0 + Z @ z, scale**2 * slack * float(multipliers.sum())
 
 
 def reference_cascade(p, stack, held=None):
-    """The level residuals of the lexicographic optimum (levels 1…N). With ``held`` (an x of
-    ours), level i is solved with the levels above held at *their values in held*: the optimum
-    each of our levels could reach given what our levels above reached."""
+    """The lowest residual each level can reach, given the levels above, on the lexicographic
+    optimum (levels 1…N): √(‖M x + r‖² + 2 Σ λᵢ s) of :func:`reference_level`, which no point
+    meeting the rows exactly goes below. With ``held`` (an x of ours), level i is solved with the
+    levels above held at *their values in held*: what each of our levels could reach given what
+    our levels above reached."""
     nf = p.nf
     E, e, C, lo, hi = reference_rows(p, stack)
     slack = 1e-11
@@ -139,12 +147,12 @@ def reference_cascade(p, stack, held=None):
         M = np.hstack([J, np.zeros((J.shape[0], nf)) if F is None else F])
         for widen in (1.0, 10.0, 100.0):  # quadprog may find the held values inconsistent at first
             try:
-                x = reference_level(E, e, C, lo, hi, M, drift - desired, slack=slack * widen)
+                x, bought = reference_level(E, e, C, lo, hi, M, drift - desired, slack=slack * widen)
                 break
             except ValueError:
                 if held is None or widen == 100.0:
                     raise
-        residuals.append(float(np.linalg.norm(M @ x + drift - desired)))
+        residuals.append(float(np.sqrt(np.sum((M @ x + drift - desired) ** 2) + 2.0 * bought)))
         E, e = np.vstack([E, M]), np.concatenate([e, M @ (x if held is None else held)])
     return residuals, (C, lo, hi, x)
 
