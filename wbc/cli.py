@@ -158,6 +158,11 @@ def _bench(args: argparse.Namespace) -> int:
     if args.target == "threads":
         _print(bench.bench_threads(ticks=args.steps), args.json)
         return 0
+    if args.target == "lexicographic":
+        from wbc.bench_lexicographic import bench_lexicographic
+
+        _print(bench_lexicographic(ticks=args.steps), args.json)
+        return 0
     result = bench.bench_controller(ticks=args.steps)
     if args.peers:
         from wbc.bench_peers import peer_report
@@ -320,7 +325,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     bench = sub.add_parser("bench", help="time the hot paths: the controller tick per phase, or a simulation step")
-    bench.add_argument("target", nargs="?", choices=["controller", "sim", "threads"], default="controller", help="what to time (threads: default threading on a loaded machine vs one thread)")
+    bench.add_argument(
+        "target",
+        nargs="?",
+        choices=["controller", "sim", "threads", "lexicographic"],
+        default="controller",
+        help="what to time (threads: default threading on a loaded machine vs one thread; lexicographic: our "
+        "cascade vs DAQP's whole hierarchy in one call)",
+    )
     bench.add_argument("--steps", type=int, default=300, help="number of timed ticks or steps (default 300)")
     bench.add_argument("--peers", action="store_true", help="controller: also time TSID and placo (bench extra)")
     bench.add_argument("--json", action="store_true", help="print one JSON object")

@@ -91,6 +91,7 @@ COMMANDS = [
     ["bench", "--steps", "20"],
     ["bench", "sim", "--steps", "20"],
     ["bench", "threads", "--steps", "25"],
+    ["bench", "lexicographic", "--steps", "20"],
     ["demo", "stand", "--duration", "0.3"],
 ]
 """One quick run of every command."""
