@@ -188,14 +188,13 @@ class HierarchicalQP:
             self._hold()
             reports.append(LevelReport(name, residual, stage.status, time.perf_counter() - start, stage.detail))
         q_free = np.abs(self._Z[:nv]).max(initial=0.0) >= NEGLIGIBLE  # else A's factorisation is not needed
-        for name, objective in (
-            ("regularisation:acceleration-energy", (lambda: _energy_objective(p)) if q_free else None),
-            ("regularisation:torque", lambda: _effort_objective(p, stack, d)),
+        for name, objective, last in (  # nothing holds the last stage's quantity
+            ("regularisation:acceleration-energy", (lambda: _energy_objective(p)) if q_free else None, False),
+            ("regularisation:torque", lambda: _effort_objective(p, stack, d), True),
         ):
             start = time.perf_counter()
             stage = _Stage("no freedom left")
             if objective is not None:
-                last = name == "regularisation:torque"
                 stage = self._stage(len(reports), name, *objective(), last=last)
                 if not last:
                     self._hold()
