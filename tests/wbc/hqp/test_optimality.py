@@ -241,13 +241,16 @@ def humanoid():
 def _check(command, stack, robot, q, v, ref_residuals, relative):
     """What the command gets wrong: a level reported optimal above the optimum it could reach
     (the reference's, with our levels above held at our values), a level not certified without
-    a warning, or a hard row broken without a warning. Returns (failures, levels not certified)."""
+    a warning, or a hard row broken without a warning. Returns (failures, levels not certified,
+    each certified level's excess over its reach relative to it, 0 where it is not above)."""
     robot.update(q, v)
     p = formulation.build(robot, copy.deepcopy(stack))
     x = np.concatenate([command.qdd, *command.contact_forces.values()])
     reachable, _ = reference_cascade(p, stack, held=x)
-    failures, uncertified = [], 0
+    failures, uncertified, excess = [], 0, []
     for i, (ours, ref) in enumerate(zip(command.levels, reachable)):
+        if ours.optimal:
+            excess.append((ours.residual - ref) / ref if ours.residual > ref + ABSOLUTE else 0.0)
         if ours.optimal and ours.residual > ref * (1 + relative) + ABSOLUTE:
             failures.append(f"level {i + 1} says {ours.status} at {ours.residual:.6e}, reachable {ref:.6e}")
         if not ours.optimal:
@@ -261,12 +264,12 @@ def _check(command, stack, robot, q, v, ref_residuals, relative):
     broken = max(np.max(np.abs(E @ x - e)), np.max(np.maximum(Cx - hi, lo - Cx)))
     if broken > HARD and "hard constraints broken" not in command.warning:
         failures.append(f"hard rows broken by {broken:.2e} with no warning")
-    return failures, uncertified
+    return failures, uncertified, excess
 
 
 def _run(robot, cases, running, relative, solver="proxqp"):
     kept: dict[str, Controller] = {}
-    failures, uncertified, levels = [], 0, 0
+    failures, uncertified, levels, excess = [], 0, 0, []
     for n, (kind, stack, q, v, ref) in enumerate(cases):
         if running:
             controller = kept.setdefault(kind, Controller(robot, copy.deepcopy(stack), solver=solver))
@@ -274,11 +277,12 @@ def _run(robot, cases, running, relative, solver="proxqp"):
         else:
             controller = Controller(robot, copy.deepcopy(stack), solver=solver)
         command = controller.tick(q, v)
-        found, missed = _check(command, stack, robot, q, v, ref, relative)
+        found, missed, above = _check(command, stack, robot, q, v, ref, relative)
         failures += [f"state {n} ({kind}): {f}" for f in found]
         uncertified += missed
+        excess += above
         levels += len(ref)
-    return failures, uncertified / levels
+    return failures, uncertified / levels, np.array(excess)
 
 
 @pytest.mark.parametrize("running", [False, True], ids=["fresh", "running"])
@@ -287,7 +291,7 @@ def test_no_level_claims_an_optimum_it_does_not_reach(humanoid, running, reach):
     """CoM targets 3 cm and 15 cm away at stiff gains, by a fresh controller per state and by
     one per kind kept running through the states. Not yet met: every level certified; the
     uncertified ones say so (their fraction is measured in the README)."""
-    failures, uncertified = _run(humanoid, binding_states(humanoid, DEFAULT_STATES, seed=7, reach=reach), running, RELATIVE[reach])
+    failures, uncertified, _ = _run(humanoid, binding_states(humanoid, DEFAULT_STATES, seed=7, reach=reach), running, RELATIVE[reach])
     assert not failures, "\n".join(failures[:20])
     assert uncertified < {0.03: 0.05, 0.15: 0.15}[reach]
 
@@ -298,6 +302,9 @@ def test_no_level_claims_an_optimum_it_does_not_reach(humanoid, running, reach):
 def test_no_level_claims_an_optimum_it_does_not_reach_on_all_states(humanoid, reach, solver):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # qpsolvers converts dense matrices for the sparse solvers
-        failures, uncertified = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11, reach=reach), False, RELATIVE[reach], solver)
+        failures, uncertified, excess = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11, reach=reach), False, RELATIVE[reach], solver)
     assert not failures, "\n".join(failures[:20])
-    print(f"{solver}, reach {reach} m: uncertified levels {uncertified:.1%}")
+    print(
+        f"{solver}, reach {reach} m: uncertified levels {uncertified:.1%}; certified levels more than 1e-6 above "
+        f"their reach {np.count_nonzero(excess > 1e-6)} of {excess.size}, the worst {excess.max():.2g}"
+    )
