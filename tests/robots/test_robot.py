@@ -60,6 +60,10 @@ def test_dynamics_match_pinocchio_algorithms(load_robot, random_state):
     np.testing.assert_allclose(robot.A @ a + robot.b + robot.g, tau, atol=1e-9)
     np.testing.assert_allclose(robot.g, pin.computeGeneralizedGravity(robot.model, data, q), atol=1e-12)
     np.testing.assert_allclose(robot.A_inv @ robot.A, np.eye(robot.nv), atol=1e-9)
+    Minv = pin.computeMinverse(robot.model, data, q)  # by the articulated-body algorithm, upper triangle
+    Minv = np.triu(Minv) + np.triu(Minv, 1).T
+    np.testing.assert_allclose(robot.A_inv, Minv, rtol=0, atol=1e-10 * np.abs(Minv).max())
+    np.testing.assert_array_equal(robot.A_inv, robot.A_inv.T)
     np.testing.assert_allclose(robot.A, robot.A.T, atol=0)
 
 

@@ -32,6 +32,9 @@ re-solved on the result's active set from the stage's start), so that the solver
 never reaches the command (``_canonical``); an optimum that needs no multiplier is moved to the
 feasible minimiser nearest the stage's start, whose rows at a bound the next tick starts from
 (``_nearest_start``).
+Consecutive levels all met at the previous tick are solved as one stage over their stacked rows,
+kept only where every one of them is met again (their lexicographic optimum is then the set where
+all are met), else undone and solved one by one (``_met_in_one_stage``).
 A level reports ``solved`` only with such a certificate; otherwise the fallback solver is tried
 (quadprog where installed, else DAQP) and, failing that, the level says what it is
 (``suboptimal``, ``failed``) and ``Command.warning`` says which level, by how much and what was
@@ -42,8 +45,10 @@ than ``HARD_TOLERANCE`` is named in the warning.
 from __future__ import annotations
 
 import functools
+import math
 import time
 from collections import Counter
+from collections.abc import Hashable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,6 +57,7 @@ from tasks.stack import Stack
 from wbc.formulation import TickProblem
 from wbc.hqp.certificate import (
     FEASIBILITY,
+    RESIDUAL_FLOOR,
     ActiveSet,
     Certificate,
     active_set,
@@ -86,6 +92,9 @@ HARD_TOLERANCE = 1e-7
 @dataclass(frozen=True)
 class LevelReport:
     """How one level was solved: residual ‖J q̈ + J̇q̇ − f*‖, status, wall time (s), details.
+
+    Levels met in one stage (``HierarchicalQP._met_in_one_stage``) share its time equally and
+    say so in ``detail``.
 
     ``status`` is ``solved`` (certified optimal given the levels above), ``solved:quadprog`` or
     ``solved:daqp`` (the chosen solver failed, the fallback's solution is certified; see
@@ -128,8 +137,9 @@ class HierarchicalQP:
 
     ``counts`` tallies, over the controller's life, the stages solved on the previous tick's
     active set (``warm``), those that needed a QP (``qp``), those the chosen solver's active set
-    certified (``certified``), those the fallback rescued (``fallback``) and those left
-    uncertified (``uncertified``).
+    certified (``certified``), those the fallback rescued (``fallback``), those left
+    uncertified (``uncertified``), and the runs of met levels solved as one stage
+    (``met in one stage``).
     """
 
     def __init__(self, solver: str = "proxqp", level_metric: str = "euclidean"):
@@ -146,12 +156,14 @@ class HierarchicalQP:
         self.solver = solver
         self.fallback = fallback_solver(solver)
         self.counts: Counter[str] = Counter()
-        self._memory: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._memory: dict[Hashable, tuple[np.ndarray, np.ndarray, bool]] = {}
+        self._met: tuple[bool, ...] = ()
         self._rows_cache: dict = {}
 
     def forget(self) -> None:
         """Drop the previous tick's active sets (call when the stack's structure changes)."""
         self._memory.clear()
+        self._met = ()
 
     def solve(self, p: TickProblem, stack: Stack) -> QPSolution:
         """Solve the cascade at the tick ``p``; every level reported, every failure named."""
@@ -166,27 +178,33 @@ class HierarchicalQP:
         self._warnings: list[str] = []
         metric = _TaskInertia(p) if self.level_metric == "task-inertia" else None
         reports: list[LevelReport] = []
-        for i in range(len(p.levels)):
+        levels = [_level_rows(p, i, d) for i in range(len(p.levels))]
+        met: list[bool] = []
+        i = 0
+        while i < len(levels):
+            end = self._met_before_until(i, len(levels))
+            if end > i + 1 and self._met_in_one_stage(stack, levels, i, end, reports, met):
+                i = end
+                continue
             start = time.perf_counter()
             name = stack_level_name(stack, i)
-            J, drift, desired = p.level_matrix(i)
-            F = p.level_force_matrix(i)
-            Jx = np.zeros((J.shape[0], nv + nf))  # over x̃
-            Jx[:, :nv] = J
-            if F is not None:
-                Jx[:, nv:] = F * d[nv:]
+            level = levels[i]
             x, Z = self._x, self._Z
-            stage = self._stage(i, name, Jx, drift - desired)
-            residual = float(np.linalg.norm(Jx @ self._x + drift - desired))
-            if metric is not None and F is None and residual > MET * (1.0 + np.linalg.norm(desired)):
+            stage = self._stage(i, name, level.M, level.r)
+            residual = level.residual(self._x)
+            met_here = residual <= self._floor
+            if metric is not None and not level.forces and residual > MET * (1.0 + np.linalg.norm(level.desired)):
                 # The level cannot be met: redo it as least squares in task-force space (App. A).
                 self._x, self._Z = x, Z
-                Lambda = metric.inertia(J)
-                stage = self._stage(i, name, Lambda @ Jx, Lambda @ (drift - desired))
-                residual = float(np.linalg.norm(J @ self._x[:nv] + drift - desired))
-                self._null = null_space(Jx @ Z, Z.shape[1])  # Λ may be singular: hold all of J
+                Lambda = metric.inertia(level.J)
+                stage = self._stage(i, name, Lambda @ level.M, Lambda @ level.r)
+                residual = level.residual(self._x)
+                self._null = null_space(level.M @ Z, Z.shape[1])  # Λ may be singular: hold all of J
             self._hold()
+            met.append(met_here)
             reports.append(LevelReport(name, residual, stage.status, time.perf_counter() - start, stage.detail))
+            i += 1
+        self._met = tuple(met)
         q_free = np.abs(self._Z[:nv]).max(initial=0.0) >= NEGLIGIBLE  # else A's factorisation is not needed
         for name, objective, last in (  # nothing holds the last stage's quantity
             ("regularisation:acceleration-energy", (lambda: _energy_objective(p)) if q_free else None, False),
@@ -208,9 +226,55 @@ class HierarchicalQP:
             self._warnings.append(f"hard constraints broken by the command (normalised rows): {listed}{more}")
         return QPSolution(x[:nv], x[nv:], reports, active, self._warnings)
 
+    def _met_before_until(self, i: int, n_levels: int) -> int:
+        """The end of the run of levels from i that were all met at the previous tick (i + 1 if
+        level i was not, or the stack has changed since)."""
+        end = i + 1
+        if len(self._met) == n_levels and self._met[i]:
+            while end < n_levels and self._met[end]:
+                end += 1
+        return end
+
+    def _met_in_one_stage(self, stack: Stack, levels: list[_LevelRows], i: int, end: int, reports, met) -> bool:
+        """Levels i … end − 1 solved as one stage over their stacked rows, kept if that stage is
+        solved with every one of them met: where each level reaches zero, the run's lexicographic
+        optimum is the set where all are met, which is what the one stage finds (on the swaying
+        states of ``wbc bench --peers``, the CoM and the orientations: a tenth of the tick). Else
+        everything is put back as it was and the levels are solved one by one."""
+        start = time.perf_counter()
+        saved = (self._x, self._Z, self._C, self._l, self._u, self._first, len(self._warnings), self.counts.copy())
+        x = self._x
+        run = levels[i:end]
+        if (i, end) not in self._memory:
+            self._seed_memory((i, end), range(i, end))
+        name = f"levels {i + 1}–{end} in one stage"
+        stage = self._stage((i, end), name, np.vstack([level.M for level in run]), np.concatenate([level.r for level in run]))
+        if stage.status == "solved" and all(level.met(x, self._x) for level in run):
+            self._hold()
+            self.counts["met in one stage"] += 1
+            elapsed = (time.perf_counter() - start) / len(run)
+            detail = f"{stage.detail}; met in one stage with levels {i + 1}–{end}"
+            for j, level in enumerate(run, start=i):
+                reports.append(LevelReport(stack_level_name(stack, j), level.residual(self._x), stage.status, elapsed, detail))
+                met.append(True)
+            return True
+        self._x, self._Z, self._C, self._l, self._u, self._first, n_warnings, self.counts = saved
+        del self._warnings[n_warnings:]
+        return False
+
+    def _seed_memory(self, key: Hashable, stages: range) -> None:
+        """Start the stage ``key`` from the union of the active sets the ``stages`` had at the
+        previous tick (where each had one, over the same rows)."""
+        remembered = [self._memory.get(j) for j in stages]
+        if any(m is None or m[0].shape != remembered[0][0].shape for m in remembered):
+            return
+        upper = np.logical_or.reduce([m[0] for m in remembered])
+        lower = np.logical_or.reduce([m[1] for m in remembered]) & ~upper
+        self._memory[key] = (upper, lower, any(m[2] for m in remembered))
+
     # ---- one stage ------------------------------------------------------------------------------
 
-    def _stage(self, index: int, name: str, M: np.ndarray, r: np.ndarray, last: bool = False) -> _Stage:
+    def _stage(self, index: Hashable, name: str, M: np.ndarray, r: np.ndarray, last: bool = False) -> _Stage:
         """min ½‖M x + r‖² over x = x̂ + Z z under the inequalities; updates x̂ and sets the null
         space the next stages keep (``self._null``; none may be set after the ``last`` stage).
 
@@ -224,15 +288,17 @@ class HierarchicalQP:
         """
         x, Z = self._x, self._Z
         k = Z.shape[1]
-        scale = max(float(np.abs(M).max(initial=0.0)), 1e-12)
+        scale = _scale(M)
         Mz = (M @ Z) / scale
         fixed = k == 0 or np.abs(Mz).max(initial=0.0) < NEGLIGIBLE
+        self._floor = -1.0  # the residual under which this stage's level counts as met (never, if fixed)
         if fixed and not self._first:
             # The levels above fix this one, and x meets level 0's rows: it did at the stage
             # above, whose bounds contained it (the final check would name any row broken).
             self._null = None
             return _Stage("no freedom left")
         rz = (M @ x + r) / scale
+        self._floor = _met_floor(scale, scale * math.sqrt(rz @ rz))
         C, l, u, movable, fixed_ok = self._reduced_inequalities(x, Z)
         first, self._first = self._first, False
         remembered, binding = self._remembered(index, movable)
@@ -328,7 +394,7 @@ class HierarchicalQP:
         self._warnings.append(f"{name}: no feasible step found ({detail}); the level took no step")
         return _Stage("failed", detail)
 
-    def _remembered(self, index: int, movable: np.ndarray) -> tuple[ActiveSet | None, bool]:
+    def _remembered(self, index: Hashable, movable: np.ndarray) -> tuple[ActiveSet | None, bool]:
         """The active set this stage had at the previous tick, over the rows z can move now
         (None if it had none, or level 0's rows have changed since), and whether its rows bound
         the stage's solution (carried multipliers)."""
@@ -339,7 +405,7 @@ class HierarchicalQP:
         rows = (upper, lower) if movable.all() else (upper[movable], lower[movable])
         return rows, binding and bool(rows[0].any() or rows[1].any())
 
-    def _remember(self, index: int, movable: np.ndarray, active: ActiveSet, binding: bool) -> None:
+    def _remember(self, index: Hashable, movable: np.ndarray, active: ActiveSet, binding: bool) -> None:
         """Keep the stage's active set (as masks over level 0's inequality rows) for the next
         tick, and whether it bound the solution."""
         at_upper, at_lower = active
@@ -393,6 +459,49 @@ class HierarchicalQP:
         the stage could not move it)."""
         if self._null is not None:
             self._Z = self._Z @ self._null
+
+
+@dataclass(frozen=True)
+class _LevelRows:
+    """A level's rows over x̃: residual M x̃ + r (M = [J  F·d], r = J̇q̇ − f*), J and f* alone,
+    and whether it acts on the contact forces."""
+
+    M: np.ndarray
+    r: np.ndarray
+    J: np.ndarray
+    desired: np.ndarray
+    forces: bool
+
+    def residual(self, x: np.ndarray) -> float:
+        """‖J q̈ + F f_c + J̇q̇ − f*‖ at x̃."""
+        return float(np.linalg.norm(self.M @ x + self.r))
+
+    def met(self, start: np.ndarray, x: np.ndarray) -> bool:
+        """Whether the level is met at x̃ as its own stage from ``start`` would count it
+        (:func:`_met_floor`)."""
+        return self.residual(x) <= _met_floor(_scale(self.M), self.residual(start))
+
+
+def _scale(M: np.ndarray) -> float:
+    """A stage's unit: its rows' largest entry."""
+    return max(float(np.abs(M).max(initial=0.0)), 1e-12)
+
+
+def _met_floor(scale: float, start: float) -> float:
+    """The residual ‖M x + r‖ below which a level whose rows' largest entry is ``scale``, from a
+    residual ``start``, counts as met: ``RESIDUAL_FLOOR`` of 1 + the starting residual, both at
+    unit scale (the certificate's "nothing is left to remove")."""
+    return RESIDUAL_FLOOR * (scale + start)
+
+
+def _level_rows(p: TickProblem, i: int, d: np.ndarray) -> _LevelRows:
+    J, drift, desired = p.level_matrix(i)
+    F = p.level_force_matrix(i)
+    M = np.zeros((J.shape[0], p.nv + p.nf))
+    M[:, : p.nv] = J
+    if F is not None:
+        M[:, p.nv :] = F * d[p.nv :]
+    return _LevelRows(M, drift - desired, J, desired, F is not None)
 
 
 @functools.lru_cache(maxsize=64)

@@ -56,9 +56,51 @@ def test_the_next_tick_starts_from_the_active_set_and_reaches_the_same_optimum(b
     qps = controller.hqp.counts["qp"]
     second = controller.tick(q, v)
     assert controller.hqp.counts["qp"] == qps
-    solved_on_a_set = [level for level in second.levels if level.detail == "previous tick's active set"]
+    solved_on_a_set = [level for level in second.levels if level.detail.startswith("previous tick's active set")]
     assert len(solved_on_a_set) >= qps
     assert np.allclose(second.tau, first.tau, rtol=0.0, atol=1e-9 * np.abs(first.tau).max())
+
+
+def test_levels_met_at_the_previous_tick_are_solved_in_one_stage(load_robot):
+    """On the swaying trajectory the CoM and orientation levels are met: from the second tick
+    they are one stage, which gives the command and residuals of solving them one by one."""
+    robot = load_robot("humanoid")
+    q0 = robot.configuration("stand")
+    states = bench_peers.swaying_states(robot, q0, duration=0.02)
+    controller = Controller(robot, bench_peers.make_stack(robot, q0))
+    for q, v in states:
+        command = controller.tick(q, v)
+    assert controller.hqp.counts["met in one stage"] == len(states) - 1
+    assert all(level.detail.endswith("met in one stage with levels 1–2") for level in command.levels[:2])
+    one_by_one = Controller(robot, bench_peers.make_stack(robot, q0)).tick(*states[-1])
+    assert not any("one stage" in level.detail for level in one_by_one.levels)
+    np.testing.assert_allclose(command.tau, one_by_one.tau, rtol=0, atol=1e-9 * np.abs(one_by_one.tau).max())
+    for merged, alone in zip(command.levels[:3], one_by_one.levels):
+        assert merged.status == alone.status == "solved" and abs(merged.residual - alone.residual) <= 1e-9 * (1 + alone.residual)
+
+
+def test_a_run_no_longer_met_is_put_back_and_solved_level_by_level(load_robot, monkeypatch):
+    """At rest every level is met; the CoM target then moved 30 cm at once: the CoP limits keep
+    the CoM level from being met, each one stage tried is undone, and the command is that of a
+    controller solving the levels one by one."""
+    robot = load_robot("humanoid")
+    q0 = robot.configuration("stand")
+    stack = bench_peers.make_stack(robot, q0)
+    state = (q0, np.zeros(robot.nv))
+    controller = Controller(robot, stack)
+    controller.tick(*state)
+    attempts = []
+    one_stage = HierarchicalQP._met_in_one_stage
+    monkeypatch.setattr(HierarchicalQP, "_met_in_one_stage", lambda self, *a: attempts.append(one_stage(self, *a)) or attempts[-1])
+    stack.levels[0].tasks[0].target = stack.levels[0].tasks[0].target + np.array([0.3, 0.0, 0.0])
+    command = controller.tick(*state)
+    alone = Controller(robot, copy.deepcopy(stack)).tick(*state)
+    assert attempts and not any(attempts) and controller.hqp.counts["met in one stage"] == 0
+    assert command.levels[0].residual > 1.0 and command.warning == alone.warning == ""
+    np.testing.assert_allclose(command.tau, alone.tau, rtol=0, atol=1e-9 * np.abs(alone.tau).max())
+    for kept, fresh in zip(command.levels, alone.levels):
+        assert kept.status == fresh.status and "one stage" not in kept.detail
+        assert abs(kept.residual - fresh.residual) <= 1e-9 * (1 + fresh.residual) or np.isnan(fresh.residual)
 
 
 def test_an_unbound_optimum_is_moved_to_its_feasible_point_nearest_the_start():
