@@ -67,6 +67,17 @@ def test_dynamics_match_pinocchio_algorithms(load_robot, random_state):
     np.testing.assert_allclose(robot.A, robot.A.T, atol=0)
 
 
+def test_an_inertia_that_is_not_positive_definite_is_named(load_robot):
+    robot = load_robot("puma560")
+    robot.update(np.zeros(robot.nq), np.zeros(robot.nv))
+    robot.data.M[:] = -np.eye(robot.nv)  # what no model gives: the failure path forced
+    try:
+        with pytest.raises(ValueError, match="not positive definite"):
+            robot.A_inv
+    finally:
+        robot.update(np.zeros(robot.nq), np.zeros(robot.nv))  # the cached robot's own inertia again
+
+
 def test_virtual_joints_and_selection_matrix(load_robot):
     humanoid, puma = load_robot("humanoid"), load_robot("puma560", "probe")
     assert humanoid.floating and humanoid.n_virtual == 6 and humanoid.k == humanoid.nv - 6
