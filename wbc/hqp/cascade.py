@@ -57,12 +57,12 @@ from tasks.stack import Stack
 from wbc.formulation import TickProblem
 from wbc.hqp.certificate import (
     FEASIBILITY,
-    RESIDUAL_FLOOR,
     ActiveSet,
     Certificate,
     active_set,
     certify,
     guesses,
+    met_floor,
     most_negative_multiplier,
     polish,
     refine,
@@ -249,13 +249,14 @@ class HierarchicalQP:
             self._seed_memory((i, end), range(i, end))
         name = f"levels {i + 1}–{end} in one stage"
         stage = self._stage((i, end), name, np.vstack([level.M for level in run]), np.concatenate([level.r for level in run]))
-        if stage.status == "solved" and all(level.met(x, self._x) for level in run):
+        residuals = [level.residual(self._x) for level in run]
+        if stage.status == "solved" and all(residual <= level.floor(x) for level, residual in zip(run, residuals)):
             self._hold()
             self.counts["met in one stage"] += 1
             elapsed = (time.perf_counter() - start) / len(run)
             detail = f"{stage.detail}; met in one stage with levels {i + 1}–{end}"
-            for j, level in enumerate(run, start=i):
-                reports.append(LevelReport(stack_level_name(stack, j), level.residual(self._x), stage.status, elapsed, detail))
+            for j, residual in enumerate(residuals, start=i):
+                reports.append(LevelReport(stack_level_name(stack, j), residual, stage.status, elapsed, detail))
                 met.append(True)
             return True
         self._x, self._Z, self._C, self._l, self._u, self._first, n_warnings, self.counts = saved
@@ -276,7 +277,9 @@ class HierarchicalQP:
 
     def _stage(self, index: Hashable, name: str, M: np.ndarray, r: np.ndarray, last: bool = False) -> _Stage:
         """min ½‖M x + r‖² over x = x̂ + Z z under the inequalities; updates x̂ and sets the null
-        space the next stages keep (``self._null``; none may be set after the ``last`` stage).
+        space the next stages keep (``self._null``; none may be set after the ``last`` stage) and
+        the residual ‖M x + r‖ below which the level counts as met (``self._floor``, as
+        :func:`~wbc.hqp.certificate.met_floor` at the stage's scale).
 
         In turn, until one certifies: the stage solved on the active set this stage had at the
         previous tick, or on it changed by one step (``_on_previous_active_set``), if its rows
@@ -291,14 +294,14 @@ class HierarchicalQP:
         scale = _scale(M)
         Mz = (M @ Z) / scale
         fixed = k == 0 or np.abs(Mz).max(initial=0.0) < NEGLIGIBLE
-        self._floor = -1.0  # the residual under which this stage's level counts as met (never, if fixed)
+        self._floor = -1.0  # below it the level counts as met (never where the levels above fix it)
         if fixed and not self._first:
             # The levels above fix this one, and x meets level 0's rows: it did at the stage
             # above, whose bounds contained it (the final check would name any row broken).
             self._null = None
             return _Stage("no freedom left")
         rz = (M @ x + r) / scale
-        self._floor = _met_floor(scale, scale * math.sqrt(rz @ rz))
+        self._floor = scale * met_floor(math.sqrt(rz @ rz))
         C, l, u, movable, fixed_ok = self._reduced_inequalities(x, Z)
         first, self._first = self._first, False
         remembered, binding = self._remembered(index, movable)
@@ -476,22 +479,16 @@ class _LevelRows:
         """‖J q̈ + F f_c + J̇q̇ − f*‖ at x̃."""
         return float(np.linalg.norm(self.M @ x + self.r))
 
-    def met(self, start: np.ndarray, x: np.ndarray) -> bool:
-        """Whether the level is met at x̃ as its own stage from ``start`` would count it
-        (:func:`_met_floor`)."""
-        return self.residual(x) <= _met_floor(_scale(self.M), self.residual(start))
+    def floor(self, start: np.ndarray) -> float:
+        """The residual below which its own stage from x̃ = ``start`` counts it met (``_stage``'s
+        ``_floor``)."""
+        scale = _scale(self.M)
+        return scale * met_floor(self.residual(start) / scale)
 
 
 def _scale(M: np.ndarray) -> float:
     """A stage's unit: its rows' largest entry."""
     return max(float(np.abs(M).max(initial=0.0)), 1e-12)
-
-
-def _met_floor(scale: float, start: float) -> float:
-    """The residual ‖M x + r‖ below which a level whose rows' largest entry is ``scale``, from a
-    residual ``start``, counts as met: ``RESIDUAL_FLOOR`` of 1 + the starting residual, both at
-    unit scale (the certificate's "nothing is left to remove")."""
-    return RESIDUAL_FLOOR * (scale + start)
 
 
 def _level_rows(p: TickProblem, i: int, d: np.ndarray) -> _LevelRows:

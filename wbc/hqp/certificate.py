@@ -71,7 +71,7 @@ def certify(M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.nd
     upper, lower = above >= -CERTIFIED_SLACK, below >= -CERTIFIED_SLACK
     active = (upper, lower & ~upper)
     remaining = math.sqrt(residual @ residual)
-    if remaining <= RESIDUAL_FLOOR * (1.0 + math.sqrt(r @ r)):
+    if remaining <= met_floor(math.sqrt(r @ r)):
         return Certificate(violation, 0.0, True, active)  # the level is met: nothing is left to remove
     gradient = M.T @ residual
     scale = math.sqrt(float(np.einsum("ij,ij->", M, M))) * remaining
@@ -83,6 +83,12 @@ def certify(M: np.ndarray, r: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.nd
         return Certificate(violation, free, False, active)
     _, unbalanced = scipy.optimize.nnls(G, -gradient, maxiter=50 * G.shape[1])
     return Certificate(violation, float(unbalanced) / scale, False, active)
+
+
+def met_floor(start: float) -> float:
+    """The residual (rows at unit scale) below which a stage that started at residual ``start``
+    counts its level met: ``RESIDUAL_FLOOR`` of 1 + ``start``, nothing left to remove."""
+    return RESIDUAL_FLOOR * (1.0 + start)
 
 
 def active_set(C: np.ndarray, l: np.ndarray, u: np.ndarray, z: np.ndarray, slack: float = CERTIFIED_SLACK) -> ActiveSet:
