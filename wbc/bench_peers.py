@@ -377,7 +377,7 @@ def peer_report(rounds: int = 5, python: Path | str | None = None, solvers: Sequ
     ``python`` runs the peers (default: the peer venv, created on first use); each of our QP
     ``solvers`` (default: ProxQP, DAQP and quadprog where installed) is timed as a contestant of its own, and its stage tallies are reported (how many
     stages needed a QP, were solved from the previous tick's active set, were certified, fell
-    back to DAQP, stayed uncertified, and how many solved a run of met levels as one stage).
+    back to DAQP, stayed uncertified, and how many solved a run of met levels as one stage or tried and undid it).
     """
     if solvers is None:
         solvers = [s for s in ("proxqp", "daqp", "quadprog") if s in installed_solvers()]
@@ -407,7 +407,7 @@ def peer_report(rounds: int = 5, python: Path | str | None = None, solvers: Sequ
         },
         **result,
         "our_qp_stages": {
-            f"ours:{solver}": {key: c[key] for key in ("qp", "warm", "certified", "fallback", "uncertified", "met in one stage")}
+            f"ours:{solver}": {key: c[key] for key in ("qp", "warm", "certified", "fallback", "uncertified", "met in one stage", "one stage undone")}
             for solver, c in counts.items()
         },
         "first_tick": first_tick_agreement(robot, make_stack(robot, q0), states[0], first),

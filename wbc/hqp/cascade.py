@@ -138,8 +138,9 @@ class HierarchicalQP:
     ``counts`` tallies, over the controller's life, the stages solved on the previous tick's
     active set (``warm``), those that needed a QP (``qp``), those the chosen solver's active set
     certified (``certified``), those the fallback rescued (``fallback``), those left
-    uncertified (``uncertified``), and the runs of met levels solved as one stage
-    (``met in one stage``).
+    uncertified (``uncertified``), the runs of met levels solved as one stage
+    (``met in one stage``) and those tried so but undone (``one stage undone``, the stage's own
+    tallies then dropped).
     """
 
     def __init__(self, solver: str = "proxqp", level_metric: str = "euclidean"):
@@ -261,6 +262,7 @@ class HierarchicalQP:
             return True
         self._x, self._Z, self._C, self._l, self._u, self._first, n_warnings, self.counts = saved
         del self._warnings[n_warnings:]
+        self.counts["one stage undone"] += 1
         return False
 
     def _seed_memory(self, key: Hashable, stages: range) -> None:

@@ -96,6 +96,7 @@ def test_a_run_no_longer_met_is_put_back_and_solved_level_by_level(load_robot, m
     command = controller.tick(*state)
     alone = Controller(robot, copy.deepcopy(stack)).tick(*state)
     assert attempts and not any(attempts) and controller.hqp.counts["met in one stage"] == 0
+    assert controller.hqp.counts["one stage undone"] == len(attempts)
     assert command.levels[0].residual > 1.0 and command.warning == alone.warning == ""
     np.testing.assert_allclose(command.tau, alone.tau, rtol=0, atol=1e-9 * np.abs(alone.tau).max())
     for kept, fresh in zip(command.levels, alone.levels):
