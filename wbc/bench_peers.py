@@ -407,7 +407,7 @@ def peer_report(rounds: int = 5, python: Path | str | None = None, solvers: Sequ
         },
         **result,
         "our_qp_stages": {
-            f"ours:{solver}": {key: c[key] for key in ("qp", "warm", "certified", "fallback", "uncertified", "met in one stage", "one stage undone")}
+            f"ours:{solver}": {key: c[key] for key in ("qp", "warm", "certified", "fallback", "uncertified", "optimal at its start", "met in one stage", "one stage undone")}
             for solver, c in counts.items()
         },
         "first_tick": first_tick_agreement(robot, make_stack(robot, q0), states[0], first),

@@ -32,7 +32,7 @@ def test_walk_prints_one_strict_json_object_and_its_progress_on_stderr(tmp_path)
     )
     assert out.returncode == 0, out.stderr
     result = _strict(out.stdout)
-    assert KEYS <= set(result) and set(result["tick_ms"]) == {"median", "p90"}
+    assert KEYS <= set(result) and set(result["tick_ms"]) == {"median", "p90", "p99", "max"}
     assert result["fell"] is False and result["steps"] == 1  # rest, shift, the first swing: one step made
     assert out.stderr.count("walk: t =") == 2  # one progress line a simulated second
     assert html.stat().st_size > 100_000 and result["html"] == str(html)

@@ -232,7 +232,7 @@ class Metrics:
     * ``contact_slide_max_m``: the farthest a rigid contact's frame moved along its surface
       while held (from where it was when its phase made it); ``posture_error_max_rad``: the largest joint
       deviation from the starting configuration ``q0`` (for walking, large by design);
-    * ``tick_ms`` median and p90 of ``Controller.tick``, ``real_time_factor`` simulated over wall
+    * ``tick_ms`` median, p90, p99 and largest of ``Controller.tick``, ``real_time_factor`` simulated over wall
       time, the HQP's stage counts, the phases entered and any that overran, and the first five
       warnings of ``Command.warning`` with their total.
     """
@@ -428,7 +428,7 @@ class Metrics:
             "pushes": [{"time_s": p.time, "force_N": list(p.force), "duration_s": p.duration, "body": p.body} for p in self.pushes],
             "phases": len(schedule.log),
             "phase_overruns": schedule.overruns,
-            "tick_ms": {"median": 1e3 * float(np.median(ticks)), "p90": 1e3 * float(np.percentile(ticks, 90))},
+            "tick_ms": dict(zip(("median", "p90", "p99", "max"), (1e3 * float(t) for t in np.percentile(ticks, [50, 90, 99, 100])))),
             "hqp_stages": dict(controller.hqp.counts) if controller.hqp is not None else None,
             "simulated_s": self.sim.t,
             "real_time_factor": self.sim.t / wall,

@@ -24,7 +24,8 @@ of the whole body), so that every variable has one scale. A stage is solved exac
 active set and certified by its KKT conditions (``wbc.hqp.certificate``): first the active set it
 had at the previous tick (in a closed loop it rarely changes; where it no longer certifies,
 changed by one step: the rows its point breaks added, or one row released); where it had none,
-or its rows carry no multiplier, the unconstrained least-squares step; then the chosen QP
+or its rows carry no multiplier, the unconstrained least-squares step; the stage's start itself
+where it is the optimum (below the first stage the bounds contain it); then the chosen QP
 solver's active sets, solved on from the stage's start (failing that: nearest the solver's
 point, refined by primal active-set iterations — from the solver's point, or from the stage's
 start where the solver failed: ProxQP declared feasible climbing stages infeasible — and
@@ -138,9 +139,9 @@ class HierarchicalQP:
     ``counts`` tallies, over the controller's life, the stages solved on the previous tick's
     active set (``warm``), those that needed a QP (``qp``), those the chosen solver's active set
     certified (``certified``), those the fallback rescued (``fallback``), those left
-    uncertified (``uncertified``), the runs of met levels solved as one stage
-    (``met in one stage``) and those tried so but undone (``one stage undone``, the stage's own
-    tallies then dropped).
+    uncertified (``uncertified``), those whose start was their optimum (``optimal at its start``,
+    no QP needed), the runs of met levels solved as one stage (``met in one stage``) and those
+    tried so but undone (``one stage undone``, the stage's own tallies then dropped).
     """
 
     def __init__(self, solver: str = "proxqp", level_metric: str = "euclidean"):
@@ -286,7 +287,7 @@ class HierarchicalQP:
         In turn, until one certifies: the stage solved on the active set this stage had at the
         previous tick, or on it changed by one step (``_on_previous_active_set``), if its rows
         bound the solution then; the unconstrained least-squares step; the same on the previous
-        tick's active set, if not tried yet; the chosen QP solver's active sets, solved on from
+        tick's active set, if not tried yet; the start itself; the chosen QP solver's active sets, solved on from
         the stage's start, else nearest its point and refined by primal active-set iterations
         (from the stage's start if the solver failed and the start is feasible); the fallback
         solver's. A level below the first that the levels above fix returns at once.
@@ -339,6 +340,15 @@ class HierarchicalQP:
             if certificate.ok:
                 self.counts["warm"] += 1
                 return self._take_certified(index, movable, z, certificate, "solved", detail)
+        # Below the first stage the bounds contain the start: where the rows at a bound there
+        # block every descent, the start is the optimum (and the one nearest itself). Such stages,
+        # dozens of rows at a bound in 20 free directions, cost ProxQP 400–1,000 iterations
+        # (7–17 ms) in the jump, and DAQP called them infeasible.
+        origin = np.zeros(k)
+        certificate = certify(M_qp, r_qp, C, l, u, origin)
+        if certificate.ok:
+            self.counts["optimal at its start"] += 1
+            return self._take_certified(index, movable, origin, certificate, "solved", "optimal at its start")
         self.counts["qp"] += 1
         H, g = _regularised_objective(M_qp, r_qp)
         tried, best = [], None
@@ -575,15 +585,23 @@ def _nearest_start(
     its certificate; z itself if that does not certify.
 
     The minimisers are z_ls + N w (N an orthonormal basis of M's null space, orthogonal to z_ls),
-    so the point is min ½‖w‖² s.t. l ≤ C (z_ls + N w) ≤ u, solved by active-set iterations from
-    z's w. Its rows at a bound are the active set the next tick starts from: the solver's point
-    z touches none (measured on the walk: a fifth of one level's stages went to the QP solver,
-    tick after tick, for that reason), and it is not repeatable."""
+    so the point is min ½‖w‖² s.t. l ≤ C (z_ls + N w) ≤ u: a least-distance problem, strictly
+    convex, which DAQP solves in one compiled call; it is solved exactly on DAQP's active sets
+    and certified, else by active-set iterations from z's w (those alone took up to 3 ms on the
+    wiping demo's stages). Its rows at a bound are the active set the next tick starts from: the
+    solver's point z touches none (measured on the walk: a fifth of one level's stages went to
+    the QP solver, tick after tick, for that reason), and it is not repeatable."""
     if N.shape[1] == 0:
         return z, certificate
     n = N.shape[1]
     CN, Cz_ls = C @ N, C @ z_ls
-    w, projection, _ = refine(np.eye(n), np.zeros(n), CN, l - Cz_ls, u - Cz_ls, N.T @ (z - z_ls))
+    identity, origin, lower, upper = np.eye(n), np.zeros(n), l - Cz_ls, u - Cz_ls
+    nearest = DIRECT["daqp"](identity, origin, CN, lower, upper)
+    w, projection = origin, None
+    if nearest.ok:
+        w, projection = polish(identity, origin, CN, lower, upper, origin, guesses(CN, lower, upper, nearest.z, nearest.dual))
+    if projection is None or not projection.ok:
+        w, projection, _ = refine(identity, origin, CN, lower, upper, N.T @ (z - z_ls))
     if not projection.ok:
         return z, certificate
     candidate = z_ls + N @ w

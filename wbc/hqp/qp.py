@@ -36,7 +36,9 @@ class QPResult:
 
 
 class QPSolver:
-    """Solves stage QPs with one solver; ProxQP's workspaces are kept per stage and shape."""
+    """Solves stage QPs with one solver; ProxQP's workspaces are kept per stage and shape (their
+    memory only: each solve equilibrates its own QP and starts from the default proximal
+    parameters, as a fresh workspace does)."""
 
     def __init__(self, solver: str = "proxqp"):
         if solver not in SOLVERS:
@@ -74,7 +76,13 @@ class QPSolver:
             qp.init(H, g, *no_equalities, C, l, u)
             self._proxqp[stage] = qp
         else:
-            qp.update(H, g, *no_equalities, C, l, u)
+            # A workspace reused as it was kept the equilibration of the QP it was made for and its
+            # last solve's proximal parameters: on the wiping demo, a stage that a fresh workspace
+            # solves in 8 iterations (0.4 ms) took 773 (25 ms). Made afresh here, the reused
+            # workspace takes a fresh one's iterations to its point (1,250 stage QPs of the demo).
+            settings = qp.settings
+            qp.update(H, g, *no_equalities, C, l, u, update_preconditioner=True, rho=settings.default_rho,
+                      mu_eq=settings.default_mu_eq, mu_in=settings.default_mu_in)
         qp.solve()
         status = qp.results.info.status
         ok = status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED

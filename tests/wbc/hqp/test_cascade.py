@@ -104,16 +104,21 @@ def test_a_run_no_longer_met_is_put_back_and_solved_level_by_level(load_robot, m
         assert abs(kept.residual - fresh.residual) <= 1e-9 * (1 + fresh.residual) or np.isnan(fresh.residual)
 
 
-def test_an_unbound_optimum_is_moved_to_its_feasible_point_nearest_the_start():
+@pytest.mark.parametrize("daqp_fails", [False, True])
+def test_an_unbound_optimum_is_moved_to_its_feasible_point_nearest_the_start(daqp_fails, monkeypatch):
     """min (z₀ − 1)² s.t. z₁ ≥ 0.5: every (1, z₁ ≥ 0.5) is optimal with no multiplier, the
     least-norm minimiser (1, 0) breaks the row; from the solver's (1, 2), the point nearest the
-    start is (1, 0.5), its row at the bound (what the next tick's stage starts from)."""
+    start is (1, 0.5), its row at the bound (what the next tick's stage starts from). DAQP solves
+    its least-distance problem; where it does not, active-set iterations find the same point."""
     M, r = np.array([[1.0, 0.0]]), np.array([-1.0])
     C, l, u = np.array([[0.0, 1.0]]), np.array([0.5]), np.array([np.inf])
     z_ls, N = np.array([1.0, 0.0]), np.array([[0.0], [1.0]])
     solver_point = np.array([1.0, 2.0])
     found = certificate.certify(M, r, C, l, u, solver_point)
     assert found.ok and found.unconstrained and not found.active[1].any()
+    if daqp_fails:
+        failed = qp_module.QPResult(np.zeros(2), None, False, "forced failure")
+        monkeypatch.setitem(qp_module.DIRECT, "daqp", lambda H, g, C, l, u: failed)
     z, nearest = _nearest_start(M, r, C, l, u, solver_point, found, z_ls, N)
     assert nearest.ok and np.allclose(z, [1.0, 0.5], atol=1e-14) and nearest.active[1].tolist() == [True]
 
@@ -263,12 +268,12 @@ def test_a_solver_s_rounding_does_not_reach_the_command(binding, monkeypatch):
         assert [lv.detail for lv in command.levels] == [lv.detail for lv in commands[0].levels]
 
 
-def test_a_stage_proxqp_calls_infeasible_is_solved_from_its_start():
+def test_a_stage_whose_start_is_optimal_needs_no_qp():
     """A level-2 stage of the climb (26 free variables, 106 rows; recorded): ProxQP 0.8 declares
-    it primal infeasible although its start, z = 0, meets every row. Its point's active sets,
-    solved on from the start, certify the stage without the fallback solver (solved on nearest
-    its point they did not: the active-set iterations from the start were needed, the path
-    ``test_a_level_proxqp_fails_is_refined_from_the_stage_start`` forces)."""
+    it primal infeasible although its start, z = 0, meets every row. The rows at a bound there
+    block every descent: the start is the optimum, certified by its KKT conditions, and no QP is
+    solved (before that check, ProxQP's point's active sets, solved on from the start, certified
+    it; the path ``test_a_level_proxqp_fails_is_refined_from_the_stage_start`` forces)."""
     data = np.load(Path(__file__).parent / "data" / "climb_stage_proxqp_infeasible.npz")
     hqp = HierarchicalQP()
     hqp._x, hqp._Z, hqp._C, hqp._l, hqp._u, hqp._first = data["x"], data["Z"], data["C"], data["l"], data["u"], bool(data["first"])
@@ -280,5 +285,6 @@ def test_a_stage_proxqp_calls_infeasible_is_solved_from_its_start():
     H, g = _regularised_objective(M @ Z / scale, (M @ x + r) / scale)
     assert not qp_module.QPSolver("proxqp").solve(1, H, g, C, l, u).ok
     stage = hqp._stage(int(data["index"]), "level2", M, r)
-    assert stage.status == "solved" and stage.detail.startswith("proxqp:proxqp_primal_infeasible")
-    assert hqp.counts["certified"] == 1 and hqp.counts["fallback"] == 0 and not hqp._warnings
+    assert stage.status == "solved" and stage.detail == "optimal at its start"
+    assert hqp.counts["optimal at its start"] == 1 and hqp.counts["qp"] == 0 and not hqp._warnings
+    np.testing.assert_array_equal(hqp._x, x)
