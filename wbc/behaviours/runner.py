@@ -10,10 +10,12 @@ a set time. The metrics are measured from the simulation, not taken from the pla
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -131,25 +133,26 @@ def run(
         sensed.clear()
         sensed.update((k, f) for k, f in behaviour.sense(sim).items() if k in phase.contacts)
 
-    while sim.t < duration - 1e-9:
-        q, v = sim.state()
-        touching = metrics.touching()
-        while pending and sim.t >= pending[0].time - 1e-9:
-            p = pending.pop(0)
-            sim.push(p.body, np.array(p.force, dtype=float), p.duration)
-            metrics.pushes.append(p)
-        command = controller.tick(q, v, sim.t, sensed=sensed, prepare=step_behaviour)
-        hold_grasps(sim, behaviour, phase)
-        metrics.observe(phase, command, touching)
-        behaviour.observe(sim, phase, sim.t)
-        if recorder is not None and ticks % frame_every == 0:
-            recorder.add_frame(q, metrics.arrows())
-        sim.step(command.tau)
-        ticks += 1
-        if progress is not None and sim.t >= next_report - 1e-9:
-            progress(f"{behaviour.name}: t = {sim.t:4.1f} s of {duration:g} ({phase.name}), "
-                     f"tick median {1e3 * np.median(metrics.tick_s):.2f} ms")
-            next_report += 1.0
+    with _frozen_heap():
+        while sim.t < duration - 1e-9:
+            q, v = sim.state()
+            touching = metrics.touching()
+            while pending and sim.t >= pending[0].time - 1e-9:
+                p = pending.pop(0)
+                sim.push(p.body, np.array(p.force, dtype=float), p.duration)
+                metrics.pushes.append(p)
+            command = controller.tick(q, v, sim.t, sensed=sensed, prepare=step_behaviour)
+            hold_grasps(sim, behaviour, phase)
+            metrics.observe(phase, command, touching)
+            behaviour.observe(sim, phase, sim.t)
+            if recorder is not None and ticks % frame_every == 0:
+                recorder.add_frame(q, metrics.arrows())
+            sim.step(command.tau)
+            ticks += 1
+            if progress is not None and sim.t >= next_report - 1e-9:
+                progress(f"{behaviour.name}: t = {sim.t:4.1f} s of {duration:g} ({phase.name}), "
+                         f"tick median {1e3 * np.median(metrics.tick_s):.2f} ms")
+                next_report += 1.0
     wall = time.perf_counter() - start
     result = metrics.result(schedule, controller, wall)
     result.update(behaviour.metrics(), backend=backend, transitions="abrupt" if abrupt else "ramped (5.3)")
@@ -164,6 +167,24 @@ def run(
             elif live:
                 (progress or _stderr)("live view: the run is over; closing it (stdin is not a terminal)")
     return result
+
+
+@contextmanager
+def _frozen_heap() -> Iterator[None]:
+    """Leave what is alive before the control loop out of the garbage collector's passes while
+    it runs: a full collection scans every tracked object, and in the one-rung climb one took
+    65 ms, inside a controller tick (with the heap frozen, none ran). Garbage is collected first,
+    so nothing dead is kept, and the heap is unfrozen after; a heap the caller froze already is
+    left to the caller."""
+    if gc.get_freeze_count():
+        yield
+        return
+    gc.collect()
+    gc.freeze()
+    try:
+        yield
+    finally:
+        gc.unfreeze()
 
 
 def hold_grasps(sim: Simulation, behaviour: Behaviour, phase) -> None:

@@ -94,3 +94,24 @@ def test_a_phase_that_holds_a_grasp_contact_closes_that_grasp_and_the_next_opens
     np.testing.assert_array_equal(sim.data.mocap_pos[0], where)
     runner.hold_grasps(sim, holding, phases[1])
     assert not sim.holding("l_hand")
+
+
+def test_the_control_loop_runs_with_the_heap_frozen_and_unfreezes_it(robot, monkeypatch):
+    """During the loop, what was alive before it is out of the collector's passes (a full
+    collection inside a tick cost 65 ms in the climb); afterwards the heap is as it was."""
+    import gc
+
+    from wbc.controller import Controller
+
+    frozen = []
+    tick = Controller.tick
+
+    def counting(self, *args, **kwargs):
+        frozen.append(gc.get_freeze_count())
+        return tick(self, *args, **kwargs)
+
+    monkeypatch.setattr(Controller, "tick", counting)
+    before = gc.get_freeze_count()
+    run(Stand(robot, duration=0.02), duration=0.02)
+    assert frozen and min(frozen) > before
+    assert gc.get_freeze_count() == before
