@@ -19,9 +19,13 @@ SOLVERS = ("proxqp", "daqp", "quadprog", "osqp", "clarabel")
 OSQP and Clarabel through ``qpsolvers``."""
 PROXQP_EPS = 1e-6
 """ProxQP's absolute tolerance on the stage's normalised rows and unit-scaled objective."""
-PROXQP_MAX_ITER = 50
+PROXQP_MAX_ITER = 20
 """ProxQP's outer and inner iteration caps. Its iterate at the cap is still polished and
-certified (its active set is usually right long before its tolerance is met)."""
+certified (its active set is usually right long before its tolerance is met). Replayed through
+the whole stage (solve, polish, refinement) on every ProxQP stage of the one-rung climb, the
+jump and the wipe (86, 46 and 1,138), 20 against 50 gave the same points to the last bit and no
+fallback, and the slowest stage 9.7 against 54 ms (climb), 8.6 against 12.5 ms (jump), 5.2
+against 6.2 ms (wipe); with 10, a jump stage needed the fallback."""
 
 
 @dataclass
