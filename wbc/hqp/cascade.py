@@ -340,8 +340,9 @@ class HierarchicalQP:
             if certificate.ok:
                 self.counts["warm"] += 1
                 return self._take_certified(index, movable, z, certificate, "solved", detail)
-        # Below the first stage the bounds contain the start: where the rows at a bound there
-        # block every descent, the start is the optimum (and the one nearest itself). Such stages,
+        # Below the first stage the bounds contain the start (at the first, certify finds it
+        # infeasible where it is): where the rows at a bound there block every descent, the start
+        # is the optimum (and the one nearest itself). Such stages,
         # dozens of rows at a bound in 20 free directions, cost ProxQP 400–1,000 iterations
         # (7–17 ms) in the jump, and DAQP called them infeasible.
         origin = np.zeros(k)
@@ -597,7 +598,7 @@ def _nearest_start(
     CN, Cz_ls = C @ N, C @ z_ls
     identity, origin, lower, upper = np.eye(n), np.zeros(n), l - Cz_ls, u - Cz_ls
     nearest = DIRECT["daqp"](identity, origin, CN, lower, upper)
-    w, projection = origin, None
+    projection = None
     if nearest.ok:
         w, projection = polish(identity, origin, CN, lower, upper, origin, guesses(CN, lower, upper, nearest.z, nearest.dual))
     if projection is None or not projection.ok:

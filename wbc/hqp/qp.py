@@ -7,6 +7,7 @@ level's error. A solver's outcome is a :class:`QPResult`; nothing here decides w
 
 from __future__ import annotations
 
+from collections.abc import Hashable
 from dataclasses import dataclass
 
 import daqp
@@ -52,9 +53,9 @@ class QPSolver:
                 f"QP solver {solver!r} is not installed (pip install the 'solvers' extra); installed: {installed_solvers()}"
             )
         self.name = solver
-        self._proxqp: dict[int, proxsuite.proxqp.dense.QP] = {}
+        self._proxqp: dict[Hashable, proxsuite.proxqp.dense.QP] = {}
 
-    def solve(self, stage: int, H: np.ndarray, g: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray) -> QPResult:
+    def solve(self, stage: Hashable, H: np.ndarray, g: np.ndarray, C: np.ndarray, l: np.ndarray, u: np.ndarray) -> QPResult:
         """Solve with this solver (``stage`` keys ProxQP's reusable workspace)."""
         if self.name == "proxqp":
             return self._solve_proxqp(stage, H, g, C, l, u)
@@ -62,7 +63,7 @@ class QPSolver:
             return DIRECT[self.name](H, g, C, l, u)
         return _solve_qpsolvers(self.name, H, g, C, l, u)
 
-    def _solve_proxqp(self, stage: int, H, g, C, l, u) -> QPResult:
+    def _solve_proxqp(self, stage: Hashable, H, g, C, l, u) -> QPResult:
         n, n_in = H.shape[0], C.shape[0]
         qp = self._proxqp.get(stage)
         no_equalities = (np.zeros((0, n)), np.zeros(0))
