@@ -24,7 +24,9 @@ of the whole body), so that every variable has one scale. A stage is solved exac
 active set and certified by its KKT conditions (``wbc.hqp.certificate``): first the active set it
 had at the previous tick (in a closed loop it rarely changes; where it no longer certifies,
 changed by one step: the rows its point breaks added, or one row released); where it had none,
-or its rows carry no multiplier, the unconstrained least-squares step; the stage's start itself
+or its rows carry no multiplier, the unconstrained least-squares step, and where that breaks a
+row, the minimiser nearest the start with the previous tick's rows at their bound
+(``_nearest_minimiser_on``); the stage's start itself
 where it is the optimum (below the first stage the bounds contain it); then the chosen QP
 solver's active sets, solved on from the stage's start (failing that: nearest the solver's
 point, refined by primal active-set iterations — from the solver's point, or from the stage's
@@ -70,7 +72,7 @@ from wbc.hqp.certificate import (
     solve_on,
 )
 from wbc.hqp.constraints import hard_constraints
-from wbc.hqp.linalg import least_squares_and_null_space, null_space, psd_pseudo_inverse
+from wbc.hqp.linalg import least_squares, least_squares_and_null_space, null_space, psd_pseudo_inverse
 from wbc.hqp.qp import DIRECT, QPSolver, fallback_solver
 
 LEVEL_METRICS = ("euclidean", "task-inertia")
@@ -286,9 +288,11 @@ class HierarchicalQP:
 
         In turn, until one certifies: the stage solved on the active set this stage had at the
         previous tick, or on it changed by one step (``_on_previous_active_set``), if its rows
-        bound the solution then; the unconstrained least-squares step; the same on the previous
-        tick's active set, if not tried yet; the start itself; the chosen QP solver's active sets, solved on from
-        the stage's start, else nearest its point and refined by primal active-set iterations
+        bound the solution then; the unconstrained least-squares step; where its previous rows
+        carried no multiplier, the minimiser nearest the start with them at their bound; the
+        stage on the previous tick's active set, if not tried yet; the start itself; the chosen
+        QP solver's active sets, solved on from the stage's start, else nearest its point and
+        refined by primal active-set iterations
         (from the stage's start if the solver failed and the start is feasible); the fallback
         solver's. A level below the first that the levels above fix returns at once.
         """
@@ -335,6 +339,16 @@ class HierarchicalQP:
         if not fixed_ok:
             return self._relax(name, Mz, rz, "level 0's fixed rows are broken") if first else self._fail(name, "fixed rows broken")
         M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
+        if remembered is not None and Mz.shape[0] and self._null.shape[1]:
+            # The previous tick's rows carried no multiplier (its point was moved to the minimiser
+            # nearest the start, ``_nearest_start``): where they still do not, the point is that
+            # minimiser again, found over the minimisers z_ls + N w alone (one small least
+            # squares; on the swaying states, a stage in every tick).
+            z = _nearest_minimiser_on(C, l, u, remembered, z_ls, self._null)
+            certificate = certify(Mz, rz, C, l, u, z)
+            if certificate.ok:
+                self.counts["warm"] += 1
+                return self._take_certified(index, movable, z, certificate, "solved", "previous tick's active set")
         if remembered is not None:
             z, certificate, detail = _on_previous_active_set(M_qp, r_qp, C, l, u, remembered)
             if certificate.ok:
@@ -559,6 +573,17 @@ def _on_previous_active_set(M, r, C, l, u, remembered: ActiveSet) -> tuple[np.nd
         changed[0][worst] = changed[1][worst] = False
     repaired, found = solve_on(M, r, C, l, u, changed, start)
     return (repaired, found, f"previous tick's active set {change}") if found.ok else (z, certificate, "")
+
+
+def _nearest_minimiser_on(C, l, u, active: ActiveSet, z_ls: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """The minimiser z_ls + N w of a stage (N an orthonormal basis of its rows' null space,
+    orthogonal to the least-norm minimiser z_ls) nearest its start with the rows of ``active`` at
+    their bound: the least-norm w with C_a (z_ls + N w) = b_a (in the least-squares sense where
+    no minimiser meets them all; the certificate then says so)."""
+    upper, lower = active
+    held = upper | lower
+    E = C[held]
+    return z_ls + N @ least_squares(E @ N, E @ z_ls - np.where(upper, u, l)[held])
 
 
 def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[np.ndarray, Certificate]:

@@ -16,7 +16,14 @@ from wbc import bench_peers
 from wbc.compare import CASES
 from wbc.controller import Controller
 from wbc.hqp import certificate
-from wbc.hqp.cascade import HierarchicalQP, _nearest_start, _on_previous_active_set, _regularised_objective
+from wbc.hqp import cascade
+from wbc.hqp.cascade import (
+    HierarchicalQP,
+    _nearest_minimiser_on,
+    _nearest_start,
+    _on_previous_active_set,
+    _regularised_objective,
+)
 from wbc.hqp import qp as qp_module
 from wbc.hqp.qp import QPResult
 
@@ -121,6 +128,38 @@ def test_an_unbound_optimum_is_moved_to_its_feasible_point_nearest_the_start(daq
         monkeypatch.setitem(qp_module.DIRECT, "daqp", lambda H, g, C, l, u: failed)
     z, nearest = _nearest_start(M, r, C, l, u, solver_point, found, z_ls, N)
     assert nearest.ok and np.allclose(z, [1.0, 0.5], atol=1e-14) and nearest.active[1].tolist() == [True]
+
+
+def test_the_minimiser_nearest_the_start_on_the_previous_rows_is_found_over_the_minimisers():
+    """The problem above: with the previous tick's row z₁ ≥ 0.5 at its bound, the minimisers
+    (1, w) give (1, 0.5), the point solving the stage on that row from its start gives; rows no
+    minimiser meets (z₀ ≥ 2) give a point the certificate rejects."""
+    M, r = np.array([[1.0, 0.0]]), np.array([-1.0])
+    z_ls, N = np.array([1.0, 0.0]), np.array([[0.0], [1.0]])
+    C, l, u = np.array([[0.0, 1.0]]), np.array([0.5]), np.array([np.inf])
+    held = (np.array([False]), np.array([True]))
+    z = _nearest_minimiser_on(C, l, u, held, z_ls, N)
+    on_the_rows, found = certificate.solve_on(M, r, C, l, u, held, np.zeros(2))
+    assert found.ok and np.allclose(z, [1.0, 0.5], atol=1e-15) and np.allclose(z, on_the_rows, atol=1e-15)
+    C, l = np.array([[1.0, 0.0]]), np.array([2.0])
+    z = _nearest_minimiser_on(C, l, u, held, z_ls, N)
+    assert not certificate.certify(M, r, C, l, u, z).ok
+
+
+def test_stages_solved_over_their_minimisers_give_the_command_of_solving_on_their_rows(load_robot, monkeypatch):
+    """On the swaying trajectory, stages whose previous rows carried no multiplier are solved over
+    their minimisers; the commands are those of solving each on its rows from its start."""
+    robot = load_robot("humanoid")
+    q0 = robot.configuration("stand")
+    states = bench_peers.swaying_states(robot, q0, duration=0.05)
+    over_minimisers = []
+    nearest = cascade._nearest_minimiser_on
+    monkeypatch.setattr(cascade, "_nearest_minimiser_on", lambda *a: over_minimisers.append(nearest(*a)) or over_minimisers[-1])
+    fast = [command.tau for command in bench_peers.our_ticks(robot, q0, states)]
+    assert len(over_minimisers) >= len(states) // 2
+    monkeypatch.setattr(cascade, "_nearest_minimiser_on", lambda C, l, u, held, z_ls, N: z_ls)  # never certifies
+    on_rows = [command.tau for command in bench_peers.our_ticks(robot, q0, states)]
+    np.testing.assert_allclose(fast, on_rows, rtol=0, atol=1e-9 * np.abs(on_rows).max())
 
 
 def test_a_previous_active_set_whose_point_breaks_a_row_gets_it_added():
