@@ -340,10 +340,10 @@ class HierarchicalQP:
             return self._relax(name, Mz, rz, "level 0's fixed rows are broken") if first else self._fail(name, "fixed rows broken")
         M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
         if remembered is not None and Mz.shape[0] and self._null.shape[1]:
-            # The previous tick's rows carried no multiplier (its point was moved to the minimiser
-            # nearest the start, ``_nearest_start``): where they still do not, the point is that
-            # minimiser again, found over the minimisers z_ls + N w alone (one small least
-            # squares; on the swaying states, a stage in every tick).
+            # The previous tick's rows carried no multiplier (its point a minimiser with rows at a
+            # bound, as ``_nearest_start`` and this step give): where they still carry none, the
+            # point is that minimiser again, found over the minimisers z_ls + N w alone, one small
+            # least squares (on the swaying states, the CoM and orientation stage of half the ticks).
             z = _nearest_minimiser_on(C, l, u, remembered, z_ls, self._null)
             certificate = certify(Mz, rz, C, l, u, z)
             if certificate.ok:
