@@ -65,6 +65,7 @@ from wbc.hqp.certificate import (
     active_set,
     certify,
     guesses,
+    held_rows,
     met_floor,
     most_negative_multiplier,
     polish,
@@ -339,18 +340,12 @@ class HierarchicalQP:
         if not fixed_ok:
             return self._relax(name, Mz, rz, "level 0's fixed rows are broken") if first else self._fail(name, "fixed rows broken")
         M_qp, r_qp = (Mz, rz) if Mz.shape[0] else (np.eye(k), np.zeros(k))
-        if remembered is not None and Mz.shape[0] and self._null.shape[1]:
-            # The previous tick's rows carried no multiplier (its point a minimiser with rows at a
-            # bound, as ``_nearest_start`` and this step give): where they still carry none, the
-            # point is that minimiser again, found over the minimisers z_ls + N w alone, one small
-            # least squares (on the swaying states, the CoM and orientation stage of half the ticks).
-            z = _nearest_minimiser_on(C, l, u, remembered, z_ls, self._null)
-            certificate = certify(Mz, rz, C, l, u, z)
-            if certificate.ok:
-                self.counts["warm"] += 1
-                return self._take_certified(index, movable, z, certificate, "solved", "previous tick's active set")
         if remembered is not None:
-            z, certificate, detail = _on_previous_active_set(M_qp, r_qp, C, l, u, remembered)
+            # A stage with rows gets here only where its previous rows carried no multiplier (else
+            # they were tried above): its point is most likely the minimiser nearest the start
+            # with them at their bound again.
+            minimisers = (z_ls, self._null) if Mz.shape[0] else None
+            z, certificate, detail = _on_previous_active_set(M_qp, r_qp, C, l, u, remembered, minimisers)
             if certificate.ok:
                 self.counts["warm"] += 1
                 return self._take_certified(index, movable, z, certificate, "solved", detail)
@@ -549,13 +544,25 @@ def _regularised_objective(Mz: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, 
     return H / size + TIKHONOV * np.eye(k), Mz.T @ rz / size
 
 
-def _on_previous_active_set(M, r, C, l, u, remembered: ActiveSet) -> tuple[np.ndarray, Certificate, str]:
+def _on_previous_active_set(
+    M, r, C, l, u, remembered: ActiveSet, minimisers: tuple[np.ndarray, np.ndarray] | None = None
+) -> tuple[np.ndarray, Certificate, str]:
     """The stage solved on the active set it had at the previous tick, from its start; if that
     does not certify, once more on that set changed by one step: where the point breaks rows,
     with them added at the bound each breaks (in a closed loop the active set mostly grows or
     shrinks by a row from one tick to the next), and where it is feasible, without the row whose
     multiplier has the wrong sign. Returns the point, its certificate and what was done ("" if
-    neither certified)."""
+    neither certified).
+
+    ``minimisers`` (z_ls, N), where the stage's least-norm minimiser and its null space are known:
+    the point is first sought among the minimisers (``_nearest_minimiser_on``), one small least
+    squares where the set's rows carry no multiplier (on the swaying states, the CoM and
+    orientation stage of half the ticks) instead of the equality-constrained one."""
+    if minimisers is not None and minimisers[1].shape[1]:
+        z = _nearest_minimiser_on(C, l, u, remembered, *minimisers)
+        certificate = certify(M, r, C, l, u, z)
+        if certificate.ok:
+            return z, certificate, "previous tick's active set"
     start = np.zeros(C.shape[1])
     z, certificate = solve_on(M, r, C, l, u, remembered, start)
     if certificate.ok:
@@ -580,10 +587,8 @@ def _nearest_minimiser_on(C, l, u, active: ActiveSet, z_ls: np.ndarray, N: np.nd
     orthogonal to the least-norm minimiser z_ls) nearest its start with the rows of ``active`` at
     their bound: the least-norm w with C_a (z_ls + N w) = b_a (in the least-squares sense where
     no minimiser meets them all; the certificate then says so)."""
-    upper, lower = active
-    held = upper | lower
-    E = C[held]
-    return z_ls + N @ least_squares(E @ N, E @ z_ls - np.where(upper, u, l)[held])
+    E, e = held_rows(C, l, u, active)
+    return z_ls + N @ least_squares(E @ N, E @ z_ls - e)
 
 
 def _canonical(M, r, C, l, u, z: np.ndarray, certificate: Certificate) -> tuple[np.ndarray, Certificate]:

@@ -135,10 +135,15 @@ def solve_on(
 ) -> tuple[np.ndarray, Certificate]:
     """The stage solved exactly with the rows of ``active`` at their bound (the solution nearest
     z), and its certificate."""
+    candidate = _least_squares_on(M, r, *held_rows(C, l, u, active), z)
+    return candidate, certify(M, r, C, l, u, candidate)
+
+
+def held_rows(C: np.ndarray, l: np.ndarray, u: np.ndarray, active: ActiveSet) -> tuple[np.ndarray, np.ndarray]:
+    """(E, e): the rows of ``active`` held at their bound as equalities E z = e."""
     upper, lower = active
     held = upper | lower
-    candidate = _least_squares_on(M, r, C[held], np.where(upper, u, l)[held], z)
-    return candidate, certify(M, r, C, l, u, candidate)
+    return C[held], np.where(upper, u, l)[held]
 
 
 def most_negative_multiplier(
@@ -165,8 +170,7 @@ def refine(
     the iterations taken."""
     upper, lower = active_set(C, l, u, z)
     for iteration in range(REFINE_ITERATIONS):
-        active = upper | lower
-        target = _least_squares_on(M, r, C[active], np.where(upper, u, l)[active], z)
+        target = _least_squares_on(M, r, *held_rows(C, l, u, (upper, lower)), z)
         step = target - z
         if np.linalg.norm(step) <= 1e-13 * (1.0 + np.linalg.norm(z)):
             certificate = certify(M, r, C, l, u, z)
