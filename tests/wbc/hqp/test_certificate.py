@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wbc.hqp.certificate import STATIONARITY, certify, most_negative_multiplier, polish, refine, solve_on
+from wbc.hqp.certificate import STATIONARITY, certify, held_rows, most_negative_multiplier, polish, refine, solve_on
 
 # min ½‖z − (2, 0)‖² s.t. z₀ ≤ 1 (its optimum (1, 0) binds the row) or z₀ ≤ 3 (it does not).
 M, r = np.eye(2), np.array([-2.0, 0.0])
@@ -58,3 +58,11 @@ def test_the_row_to_release_is_the_one_whose_multiplier_has_the_wrong_sign():
     row = (np.array([True]), np.array([False]))
     assert most_negative_multiplier(M, r, C, row, np.array([3.0, 0.0])) == 0
     assert most_negative_multiplier(M, r, C, row, np.array([1.0, 0.0])) is None
+
+
+def test_held_rows_are_the_active_rows_at_the_bound_each_is_held_at():
+    C = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    l, u = np.array([-1.0, -2.0, -3.0]), np.array([1.0, 2.0, 3.0])
+    E, e = held_rows(C, l, u, (np.array([True, False, False]), np.array([False, False, True])))
+    np.testing.assert_array_equal(E, C[[0, 2]])
+    np.testing.assert_array_equal(e, [1.0, -3.0])
