@@ -37,24 +37,24 @@ SOLE = (0.25, 0.11)
 UPPER_BODY = ("neck_yaw", "neck_pitch") + tuple(
     f"{s}_{j}" for s in "lr" for j in ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_yaw", "wrist_pitch", "wrist_roll")
 )
-RELATIVE = {0.03: 1e-6, 0.15: 3e-5}
+RELATIVE = 1e-6
 ABSOLUTE = 1e-9
-"""A certified level's residual may exceed what it could reach by RELATIVE[reach] of it plus ABSOLUTE.
+"""A certified level's residual may exceed what it could reach by RELATIVE of it plus ABSOLUTE.
 
 What a level can reach is the reference's optimum *less what its slack bought* (the bound of
 :func:`reference_level`): the reference must allow the rows a slack beyond our own command's
 rounding (quadprog finds the held values inconsistent otherwise), and where a level's optimum
-sits on a thin face of the feasible set that slack alone lowers it. On an AMD EPYC (OpenBLAS's
-Haswell kernels) the reference without that correction put state 20 of the default 3 cm run
-1.9e-6 below ours on the posture: its slack, 1.15e-8 there, bought 6.9e-3 of the 3694.88
-residual by its multipliers, of a gap of 7.0e-3 (ours is 2.3e-8 above the corrected reach).
+sits on a thin face of the feasible set, how far the reference's point sits past its bounds
+alone lowers it. On an AMD EPYC (OpenBLAS's Haswell kernels) the reference without that
+correction put state 20 of the default 3 cm run 1.9e-6 below ours on the posture: its slack,
+1.15e-8 there, bought 6.9e-3 of the 3694.88 residual by its multipliers, of a gap of 7.0e-3.
 
-At 3 cm the 1e-6 asked. At 15 cm, where a level above saturates the contact and torque limits,
-the levels below live on faces as thin as the solvers' tolerance, and what they can reach moves
-by ~1e-5 for ~1e-10 of row violation, our own command's included. Measured with ProxQP on this
-machine, certified levels more than 1e-6 above their reach, without → with the correction:
-default run 1 → 0 of 145 at 3 cm (worst 1.9e-6 → 5.1e-7); slow run 2 → 0 of 682 at 3 cm (worst
-7.6e-5 → 8e-7), 5 → 2 of 678 at 15 cm (worst 1.5e-5 → 1.2e-5). The figures are in the README."""
+The correction counts each row's own distance past its bound at the reference's point, not the
+slack asked for: at 15 cm CoM offsets, where the levels above saturate the contact and torque
+limits, quadprog's point sat up to 4e-9 past rows it was asked to keep within 1e-10, and the
+posture's multipliers summed to 7.5e10, so the slack asked for left the reference 5.0e-6 and
+1.2e-5 below ours on the posture of two of the slow run's states (88 and 128, ProxQP); counted
+row by row, ours is within 3e-7 of the bound on both. The figures are in the README."""
 STRICT = 1e-6
 """The first level (nothing above it) must be within STRICT of the reference's optimum."""
 HARD = 1e-7
@@ -101,10 +101,12 @@ def _null_space_form(E, e):
 
 def reference_level(E, e, C, lo, hi, M, r, slack=1e-11):
     """argmin ½‖M x + r‖² s.t. E x = e, lo − slack ≤ C x ≤ hi + slack (quadprog, proximal-point
-    iterations), and what the slack bought: Σ λᵢ · slack, λ the rows' multipliers at the optimum.
+    iterations), and what the slack bought: Σ λᵢ sᵢ, λ the rows' multipliers at the optimum and
+    sᵢ how far row i sits past its bound there (about ``slack`` where it is active: the point is
+    the optimum of the bounds moved by s, whatever quadprog's rounding made of ``slack``).
 
-    The optimal value v(s) of a convex QP is a convex function of its bounds' slack s, with
-    v'(s) = −Σ λᵢ(s), so v(0) ≥ v(s) + Σ λᵢ(s) · s: without the slack the level could reach no
+    The optimal value v(s) of a convex QP is a convex function of its bounds' shifts s, with
+    ∂v/∂sᵢ = −λᵢ(s), so v(0) ≥ v(s) + Σ λᵢ(s) sᵢ: on the exact bounds the level could reach no
     lower than ½‖M x + r‖² plus what is returned (a lower bound, not an estimate)."""
     x0, Z = _null_space_form(E, e)
     scale = max(np.abs(M).max(), 1e-12)
@@ -125,7 +127,8 @@ def reference_level(E, e, C, lo, hi, M, r, slack=1e-11):
         z = z_next
         if done:
             break
-    return x0 + Z @ z, scale**2 * slack * float(multipliers.sum())
+    beyond = h - G.T @ z  # how far past its bound each row sits at z: about `slack` where active
+    return x0 + Z @ z, scale**2 * float(multipliers @ beyond)
 
 
 def reference_cascade(p, stack, held=None):
@@ -291,7 +294,7 @@ def test_no_level_claims_an_optimum_it_does_not_reach(humanoid, running, reach):
     """CoM targets 3 cm and 15 cm away at stiff gains, by a fresh controller per state and by
     one per kind kept running through the states. Not yet met: every level certified; the
     uncertified ones say so (their fraction is measured in the README)."""
-    failures, uncertified, _ = _run(humanoid, binding_states(humanoid, DEFAULT_STATES, seed=7, reach=reach), running, RELATIVE[reach])
+    failures, uncertified, _ = _run(humanoid, binding_states(humanoid, DEFAULT_STATES, seed=7, reach=reach), running, RELATIVE)
     assert not failures, "\n".join(failures[:20])
     assert uncertified < {0.03: 0.05, 0.15: 0.15}[reach]
 
@@ -302,7 +305,7 @@ def test_no_level_claims_an_optimum_it_does_not_reach(humanoid, running, reach):
 def test_no_level_claims_an_optimum_it_does_not_reach_on_all_states(humanoid, reach, solver):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # qpsolvers converts dense matrices for the sparse solvers
-        failures, uncertified, excess = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11, reach=reach), False, RELATIVE[reach], solver)
+        failures, uncertified, excess = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11, reach=reach), False, RELATIVE, solver)
     assert not failures, "\n".join(failures[:20])
     print(
         f"{solver}, reach {reach} m: uncertified levels {uncertified:.1%}; certified levels more than 1e-6 above "
