@@ -299,15 +299,39 @@ def test_no_level_claims_an_optimum_it_does_not_reach(humanoid, running, reach):
     assert uncertified < {0.03: 0.05, 0.15: 0.15}[reach]
 
 
+_SLOW_STATES: dict[float, list] = {}
+
+
+def slow_states(robot, reach):
+    """The slow run's states at ``reach``, built once for all its tests (about a minute each)."""
+    if reach not in _SLOW_STATES:
+        _SLOW_STATES[reach] = binding_states(robot, ALL_STATES, seed=11, reach=reach)
+    return _SLOW_STATES[reach]
+
+
+def _report(label, uncertified, excess):
+    print(
+        f"{label}: uncertified levels {uncertified:.1%}; certified levels more than 1e-6 above "
+        f"their reach {np.count_nonzero(excess > 1e-6)} of {excess.size}, the worst {excess.max():.2g}"
+    )
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("reach", [0.03, 0.15])
 def test_no_level_claims_an_optimum_it_does_not_reach_on_all_states(humanoid, reach, solver):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # qpsolvers converts dense matrices for the sparse solvers
-        failures, uncertified, excess = _run(humanoid, binding_states(humanoid, ALL_STATES, seed=11, reach=reach), False, RELATIVE, solver)
+        failures, uncertified, excess = _run(humanoid, slow_states(humanoid, reach), False, RELATIVE, solver)
     assert not failures, "\n".join(failures[:20])
-    print(
-        f"{solver}, reach {reach} m: uncertified levels {uncertified:.1%}; certified levels more than 1e-6 above "
-        f"their reach {np.count_nonzero(excess > 1e-6)} of {excess.size}, the worst {excess.max():.2g}"
-    )
+    _report(f"{solver}, reach {reach} m", uncertified, excess)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("reach", [0.03, 0.15])
+def test_a_running_controller_claims_no_optimum_it_does_not_reach_on_all_states(humanoid, reach):
+    """The default solver kept running through the states, one controller per kind: each stage
+    starts from the previous state's active set, the paths a closed loop takes."""
+    failures, uncertified, excess = _run(humanoid, slow_states(humanoid, reach), True, RELATIVE)
+    assert not failures, "\n".join(failures[:20])
+    _report(f"running, reach {reach} m", uncertified, excess)
