@@ -344,7 +344,7 @@ class HierarchicalQP:
             # A stage with rows gets here only where its previous rows carried no multiplier (else
             # they were tried above): its point is most likely the minimiser nearest the start
             # with them at their bound again.
-            minimisers = (z_ls, self._null) if Mz.shape[0] else None
+            minimisers = (z_ls, self._null) if Mz.shape[0] and self._null.shape[1] else None
             z, certificate, detail = _on_previous_active_set(M_qp, r_qp, C, l, u, remembered, minimisers)
             if certificate.ok:
                 self.counts["warm"] += 1
@@ -554,11 +554,12 @@ def _on_previous_active_set(
     multiplier has the wrong sign. Returns the point, its certificate and what was done ("" if
     neither certified).
 
-    ``minimisers`` (z_ls, N), where the stage's least-norm minimiser and its null space are known:
-    the point is first sought among the minimisers (``_nearest_minimiser_on``), one small least
-    squares where the set's rows carry no multiplier (on the swaying states, the CoM and
-    orientation stage of half the ticks) instead of the equality-constrained one."""
-    if minimisers is not None and minimisers[1].shape[1]:
+    ``minimisers`` (z_ls, N), given where the stage's least-norm minimiser and its null space are
+    known and that space is not empty: the point is first sought among the minimisers
+    (``_nearest_minimiser_on``), one small least squares where the set's rows carry no multiplier
+    (on the swaying states, the CoM and orientation stage of half the ticks) instead of the
+    equality-constrained one."""
+    if minimisers is not None:
         z = _nearest_minimiser_on(C, l, u, remembered, *minimisers)
         certificate = certify(M, r, C, l, u, z)
         if certificate.ok:
